@@ -1,0 +1,131 @@
+"""Banded linear algebra kernels (compiled with numba where available).
+
+Storage conventions:
+
+- *lower Cholesky* ``L`` of shape (bw + 1, n): ``L[k, j]`` is the factor entry (j + k, j),
+  as returned by ``scipy.linalg.cholesky_banded(..., lower=True)``;
+- *full band* ``ab`` of shape (2 bw + 1, n): ``ab[bw + i - j, j]`` is entry (i, j), as
+  ``scipy.linalg.solve_banded`` takes it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+import scipy.linalg
+
+from ._jit import njit
+
+
+def lower_band(A, bw: int) -> np.ndarray:
+    """Lower band storage (bw + 1, n) of a symmetric sparse matrix."""
+    coo = A.tocoo()
+    keep = coo.row >= coo.col
+    ab = np.zeros((bw + 1, A.shape[0]))
+    ab[coo.row[keep] - coo.col[keep], coo.col[keep]] = coo.data[keep]
+    return ab
+
+
+def cholesky(A, bw: int) -> np.ndarray:
+    """Lower banded Cholesky factor of a symmetric positive definite sparse matrix."""
+    return scipy.linalg.cholesky_banded(lower_band(A, bw), lower=True, check_finite=False)
+
+
+@njit
+def chol_solve(L, b, x, start):
+    """Solve (L L^T) x = b in place into x; b[:start] must be zero (skipped) [-]."""
+    bw = L.shape[0] - 1
+    n = L.shape[1]
+    for i in range(start):
+        x[i] = 0.0
+    for i in range(start, n):
+        s = b[i]
+        kmax = min(bw, i - start)
+        for k in range(1, kmax + 1):
+            s -= L[k, i - k] * x[i - k]
+        x[i] = s / L[0, i]
+    for i in range(n - 1, -1, -1):
+        s = x[i]
+        kmax = min(bw, n - 1 - i)
+        for k in range(1, kmax + 1):
+            s -= L[k, i] * x[i + k]
+        x[i] = s / L[0, i]
+
+
+@njit
+def csr_matvec_add(indptr, indices, data, x, out):
+    """out += A x for a CSR matrix A."""
+    n = len(indptr) - 1
+    for i in range(n):
+        s = 0.0
+        for p in range(indptr[i], indptr[i + 1]):
+            s += data[p] * x[indices[p]]
+        out[i] += s
+
+
+@njit
+def _harmonic_solves(kb, cb, mb, omegas, rhs, j, out, bad):
+    """u_j(omega) of (K + i w C - w^2 M) u = rhs, banded Gauss elimination without pivoting.
+
+    The matrix is complex symmetric; a pivot smaller than 1e-13 of the largest diagonal
+    entry flags the frequency in ``bad`` (the caller re-solves it with pivoting).
+    """
+    nb, n = kb.shape
+    bw = (nb - 1) // 2
+    a = np.empty((nb, n), dtype=np.complex128)
+    b = np.empty(n, dtype=np.complex128)
+    for q in range(len(omegas)):
+        w = omegas[q]
+        for r in range(nb):
+            for c in range(n):
+                a[r, c] = kb[r, c] + 1j * w * cb[r, c] - w * w * mb[r, c]
+        for i in range(n):
+            b[i] = rhs[i]
+        scale = 0.0
+        for c in range(n):
+            scale = max(scale, abs(a[bw, c]))
+        ok = True
+        for k in range(n):
+            piv = a[bw, k]
+            if abs(piv) < 1e-13 * scale:
+                ok = False
+                break
+            imax = min(n - 1, k + bw)
+            for i in range(k + 1, imax + 1):
+                l = a[bw + i - k, k] / piv
+                if l == 0:
+                    continue
+                for jj in range(k + 1, imax + 1):
+                    a[bw + i - jj, jj] -= l * a[bw + k - jj, jj]
+                b[i] -= l * b[k]
+        if not ok:
+            bad[q] = True
+            continue
+        for i in range(n - 1, -1, -1):
+            s = b[i]
+            jmax = min(n - 1, i + bw)
+            for jj in range(i + 1, jmax + 1):
+                s -= a[bw + i - jj, jj] * b[jj]
+            b[i] = s / a[bw, i]
+        out[q] = b[j]
+
+
+def harmonic_response(kb, cb, mb, omegas, rhs, j):
+    """Displacement of DOF j under the harmonic load vector rhs, for each omega [m/N].
+
+    Parameters
+    ----------
+    kb, cb, mb : ndarray (2 bw + 1, n)  full-band K, C, M
+    omegas : ndarray  [rad/s]
+    rhs : ndarray (n,)  load amplitudes [N]
+    j : int
+    """
+    omegas = np.ascontiguousarray(omegas, dtype=float)
+    out = np.zeros(len(omegas), complex)
+    bad = np.zeros(len(omegas), bool)
+    _harmonic_solves(kb, cb, mb, omegas, np.asarray(rhs, complex), int(j), out, bad)
+    bw = (kb.shape[0] - 1) // 2
+    for q in np.flatnonzero(bad):
+        w = omegas[q]
+        out[q] = scipy.linalg.solve_banded((bw, bw), kb + 1j * w * cb - w * w * mb,
+                                           np.asarray(rhs, complex))[j]
+    return out

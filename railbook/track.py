@@ -1,0 +1,335 @@
+"""Finite element track models (MODEL.md): assembly, receptance and track modes.
+
+One rail of Timoshenko elements, discretely supported at sleepers x = k * spacing (k
+integer, a sleeper at the model centre x = 0), free ends. Below each pad:
+
+- ``sleeper_on_ballast`` (a): half-sleeper mass on (k_b || c_b) to ground;
+- ``ballast_series_foundation`` (b): (k_b || c_b) then a massless node on (k_c || c_c);
+- ``ballast_mass`` (c): (k_b || c_b) then Zhai's pyramid ballast mass on (k_c || c_c);
+- ``slab``: the pad joins the rail to a slab node (a continuous Timoshenko beam on the
+  rail's nodes) carrying the half bi-block sleeper; (k_c || c_c) to ground at each sleeper.
+
+DOFs are numbered along x (rail w, rail theta, slab w, slab theta, support DOFs at each
+node), so the matrices are banded with a small bandwidth. The track carries no gravity:
+displacements are measured from its unloaded equilibrium.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import numpy as np
+import scipy.linalg
+import scipy.sparse as sp
+import scipy.signal
+
+from . import banded, beam
+from .parameters import Track, load_track
+
+#: default rail elements per sleeper bay (from the convergence study, see validation notebook)
+ELEMENTS_PER_BAY = 4
+
+
+def zhai_ballast_mass(track: Track) -> float:
+    """Ballast mass under one half sleeper from Zhai's pyramid (stress cone) model [kg].
+
+    M = rho h [l_e l_b + (l_e + l_b) h tan(a) + 4/3 h^2 tan(a)^2]: the volume of the
+    frustum spread below the sleeper's support area l_e x l_b at the angle a
+    (Zhai, Wang & Lin 2004, J. Sound Vib. 270, 673-683, eq. 3).
+    """
+    h = track.ballast_depth
+    t = math.tan(math.radians(track.ballast_stress_angle))
+    le, lb = track.sleeper_support_length, track.sleeper_width
+    return track.ballast_density * h * (le * lb + (le + lb) * h * t + 4.0 / 3.0 * h * h * t * t)
+
+
+@dataclass(frozen=True)
+class TrackModel:
+    """Assembled finite element model of one rail of a track.
+
+    Attributes
+    ----------
+    track : Track
+    x_nodes : ndarray  [m]  rail node positions
+    elem_x0, elem_len : ndarray  [m]  left end and length of each rail element
+    elem_dofs : ndarray (n_el, 4) of int  rail DOFs (w1, t1, w2, t2) of each element
+    x_sleepers : ndarray  [m]
+    pad_rail_dof, pad_support_dof : ndarray of int  the two DOFs each pad joins
+    M, C, K : scipy.sparse.csr_matrix  [kg], [N s/m], [N/m]
+    bandwidth : int  half bandwidth of M, C, K
+    rail_phi : ndarray  shear parameter of each rail element
+    node_w_dof : ndarray of int  rail deflection DOF of each rail node
+    """
+
+    track: Track
+    x_nodes: np.ndarray
+    elem_x0: np.ndarray
+    elem_len: np.ndarray
+    elem_dofs: np.ndarray
+    x_sleepers: np.ndarray
+    pad_rail_dof: np.ndarray
+    pad_support_dof: np.ndarray
+    M: sp.csr_matrix
+    C: sp.csr_matrix
+    K: sp.csr_matrix
+    bandwidth: int
+    rail_phi: np.ndarray
+    node_w_dof: np.ndarray
+
+    @property
+    def n_dof(self) -> int:
+        return self.M.shape[0]
+
+    def rail_w_dof(self, x: float) -> int:
+        """Rail deflection DOF of the node at x [m] (which must be a node)."""
+        i = int(np.argmin(np.abs(self.x_nodes - x)))
+        if abs(self.x_nodes[i] - x) > 1e-9:
+            raise ValueError(f"x = {x!r} m is not a rail node")
+        return int(self.node_w_dof[i])
+
+    def locate(self, x):
+        """Element index and local coordinate a [m] of positions x [m] on the rail."""
+        x = np.asarray(x, dtype=float)
+        e = np.clip(np.searchsorted(self.elem_x0, x, side="right") - 1, 0, len(self.elem_len) - 1)
+        return e, x - self.elem_x0[e]
+
+    def interpolation(self, x):
+        """Rail deflection shape functions at positions x: (elements, Nw (..., 4))."""
+        e, a = self.locate(x)
+        Nw, _ = beam.shape_functions(a / self.elem_len[e], self.elem_len[e], self.rail_phi[e])
+        return e, Nw
+
+    def local_flexibility(self, x):
+        """Exact local flexibility of the loaded rail element at positions x [m/N]."""
+        e, a = self.locate(x)
+        r = self.track.rail
+        return beam.local_flexibility(a, self.elem_len[e], r.youngs_modulus, r.second_moment,
+                                      r.shear_coefficient, r.shear_modulus, r.area)
+
+
+def sleeper_positions(track: Track) -> np.ndarray:
+    """Sleeper positions x = k * spacing within the model, centred on x = 0 [m]."""
+    s, half = track.sleeper_spacing, 0.5 * track.length
+    k = int(math.floor(half / s + 1e-9))
+    return np.arange(-k, k + 1) * s
+
+
+def _rail_nodes(track: Track, elements_per_bay: int) -> np.ndarray:
+    xs = sleeper_positions(track)
+    s, half = track.sleeper_spacing, 0.5 * track.length
+    le = s / elements_per_bay
+    inner = (xs[0] + np.arange(elements_per_bay * (len(xs) - 1) + 1) * le)
+    inner[elements_per_bay::elements_per_bay] = xs[1:]  # exact sleeper positions
+    overhang = half - xs[-1]
+    if overhang > 1e-9:
+        n_o = int(math.ceil(overhang / le - 1e-9))
+        ext = xs[-1] + overhang * np.arange(1, n_o + 1) / n_o
+        inner = np.concatenate([-ext[::-1], inner, ext])
+    return inner
+
+
+def _section(sec):
+    return (sec.youngs_modulus, sec.second_moment, sec.shear_coefficient, sec.shear_modulus,
+            sec.area, sec.density)
+
+
+def assemble(track="ballast", elements_per_bay: int = ELEMENTS_PER_BAY) -> TrackModel:
+    """Assemble the sparse mass, damping and stiffness matrices of a track model.
+
+    Parameters
+    ----------
+    track : str, Path or Track
+    elements_per_bay : int  rail (and slab) elements between two sleepers, even, >= 2
+
+    Returns
+    -------
+    TrackModel
+    """
+    trk = load_track(track)
+    if not isinstance(elements_per_bay, (int, np.integer)) or elements_per_bay < 2 or elements_per_bay % 2:
+        raise ValueError(f"elements_per_bay = {elements_per_bay!r} is not allowed; it must be an "
+                         "even integer >= 2 (a node is needed at mid-span)")
+    x = _rail_nodes(trk, int(elements_per_bay))
+    xs = sleeper_positions(trk)
+    sleeper_node = np.searchsorted(x, xs - 1e-9)
+    is_sleeper = np.zeros(len(x), bool)
+    is_sleeper[sleeper_node] = True
+    slab = trk.is_slab
+    n_support = {"sleeper_on_ballast": 1, "ballast_series_foundation": 2, "ballast_mass": 2,
+                 "slab": 0}[trk.topology]
+
+    # DOF numbering along x
+    per_node = 4 if slab else 2
+    rail_w = np.zeros(len(x), int)
+    slab_w = np.zeros(len(x), int)
+    support = np.full((len(x), max(n_support, 1)), -1)
+    d = 0
+    for i in range(len(x)):
+        rail_w[i] = d
+        if slab:
+            slab_w[i] = d + 2
+        d += per_node
+        if is_sleeper[i] and n_support:
+            support[i, :n_support] = np.arange(d, d + n_support)
+            d += n_support
+    n = d
+    rows, cols, kv, cv, mv = [], [], [], [], []
+
+    def add(dofs, k=None, c=None, m=None):
+        dofs = np.asarray(dofs)
+        r, cc = np.meshgrid(dofs, dofs, indexing="ij")
+        rows.append(r.ravel())
+        cols.append(cc.ravel())
+        z = np.zeros(r.size)
+        kv.append(z if k is None else np.asarray(k, float).ravel())
+        cv.append(z if c is None else np.asarray(c, float).ravel())
+        mv.append(z if m is None else np.asarray(m, float).ravel())
+
+    def spring(i, j, k, c):
+        """Spring k || dashpot c between DOF i and DOF j (j = -1: ground)."""
+        if j < 0:
+            add([i], [[k]], [[c]])
+        else:
+            S = np.array([[1.0, -1.0], [-1.0, 1.0]])
+            add([i, j], k * S, c * S)
+
+    le = np.diff(x)
+    E, I, kap, G, A, rho = _section(trk.rail)
+    phi = beam.shear_parameter(E, I, kap, G, A, le)
+    elem_dofs = np.stack([rail_w[:-1], rail_w[:-1] + 1, rail_w[1:], rail_w[1:] + 1], axis=1)
+    for e in range(len(le)):
+        add(elem_dofs[e], beam.stiffness(E, I, kap, G, A, le[e]), None,
+            beam.mass(rho, A, I, le[e], phi[e]))
+    if slab:
+        Es, Is, ks, Gs, As, rhos = _section(trk.slab)
+        phis = beam.shear_parameter(Es, Is, ks, Gs, As, le)
+        sdofs = np.stack([slab_w[:-1], slab_w[:-1] + 1, slab_w[1:], slab_w[1:] + 1], axis=1)
+        for e in range(len(le)):
+            add(sdofs[e], beam.stiffness(Es, Is, ks, Gs, As, le[e]), None,
+                beam.mass(rhos, As, Is, le[e], phis[e]))
+
+    pad_rail, pad_support = [], []
+    for i in np.flatnonzero(is_sleeper):
+        if slab:
+            top = slab_w[i]
+            add([top], m=[[trk.sleeper_mass]])
+            spring(top, -1, trk.foundation_stiffness, trk.foundation_damping)
+        else:
+            top = support[i, 0]
+            add([top], m=[[trk.sleeper_mass]])
+            if trk.topology == "sleeper_on_ballast":
+                spring(top, -1, trk.ballast_stiffness, trk.ballast_damping)
+            else:
+                low = support[i, 1]
+                spring(top, low, trk.ballast_stiffness, trk.ballast_damping)
+                spring(low, -1, trk.foundation_stiffness, trk.foundation_damping)
+                if trk.topology == "ballast_mass":
+                    add([low], m=[[zhai_ballast_mass(trk)]])
+        spring(rail_w[i], top, trk.pad_stiffness, trk.pad_damping)
+        pad_rail.append(rail_w[i])
+        pad_support.append(top)
+
+    r, c = np.concatenate(rows), np.concatenate(cols)
+
+    def mat(vals):
+        return sp.csr_matrix((np.concatenate(vals), (r, c)), shape=(n, n))
+
+    M, C, K = mat(mv), mat(cv), mat(kv)
+    for A_ in (M, C, K):
+        A_.eliminate_zeros()
+    coo = (abs(M) + abs(C) + abs(K)).tocoo()
+    bw = int(np.max(np.abs(coo.row - coo.col)))
+    return TrackModel(trk, x, x[:-1].copy(), le, elem_dofs, xs, np.array(pad_rail),
+                      np.array(pad_support), M, C, K, bw, phi, rail_w)
+
+
+def to_banded(A: sp.spmatrix, bw: int) -> np.ndarray:
+    """Full banded storage (2 bw + 1, n) of a sparse matrix, as scipy.linalg.solve_banded wants."""
+    coo = A.tocoo()
+    n = A.shape[0]
+    ab = np.zeros((2 * bw + 1, n), dtype=A.dtype)
+    ab[bw + coo.row - coo.col, coo.col] = coo.data
+    return ab
+
+
+def _position_x(tm: TrackModel, position) -> float:
+    s = tm.track.sleeper_spacing
+    if position == "midspan":
+        return 0.5 * s
+    if position == "sleeper":
+        return 0.0
+    raise ValueError(f"position = {position!r} is not allowed; it must be 'midspan' or 'sleeper'")
+
+
+def receptance(track, frequency, position="midspan", elements_per_bay: int = ELEMENTS_PER_BAY):
+    """Direct (point) receptance of the rail at the model centre.
+
+    Solves (K + i w C - w^2 M) u = e_j per frequency with banded LU (never dense n x n).
+
+    Parameters
+    ----------
+    track : str, Path, Track or TrackModel
+    frequency : array_like  [Hz]
+    position : {"midspan", "sleeper"}  mid-span next to the centre, or above the centre sleeper
+    elements_per_bay : int
+
+    Returns
+    -------
+    xarray.DataArray  complex rail displacement per unit force [m/N], dim "frequency" [Hz]
+    """
+    import xarray as xr
+
+    tm = track if isinstance(track, TrackModel) else assemble(track, elements_per_bay)
+    f = np.atleast_1d(np.asarray(frequency, dtype=float))
+    if f.ndim != 1 or not np.all(np.isfinite(f)) or np.any(f < 0):
+        raise ValueError(f"frequency = {frequency!r} is not allowed; it must be finite and >= 0 [Hz]")
+    x0 = _position_x(tm, position)
+    j = tm.rail_w_dof(x0)
+    alpha = point_receptance(tm, f, j)
+    return xr.DataArray(alpha, dims="frequency", coords={"frequency": ("frequency", f, {
+        "units": "Hz", "long_name": "frequency"})}, name="receptance", attrs={
+        "units": "m/N", "long_name": f"rail receptance ({position})", "track": tm.track.name,
+        "position": position, "x": x0})
+
+
+def point_receptance(tm: TrackModel, f: np.ndarray, j: int, load=None) -> np.ndarray:
+    """Displacement of DOF j per unit harmonic load (default: a unit load at j) [m/N]."""
+    bw = tm.bandwidth
+    kb, cb, mb = (to_banded(A, bw) for A in (tm.K, tm.C, tm.M))
+    b = np.zeros(tm.n_dof)
+    if load is None:
+        b[j] = 1.0
+    else:
+        b[:] = load
+    return banded.harmonic_response(kb, cb, mb, 2 * np.pi * np.asarray(f, float), b, j)
+
+
+def track_modes(track, position="midspan", fmin=20.0, fmax=2000.0, n=4000,
+                elements_per_bay: int = ELEMENTS_PER_BAY, prominence=0.1) -> np.ndarray:
+    """Frequencies of the peaks of the receptance magnitude (the paper's Table 3).
+
+    Parameters
+    ----------
+    track : str, Path, Track or TrackModel
+    position : {"midspan", "sleeper"}
+    fmin, fmax : float  [Hz]  search band (log-spaced grid of n points)
+    prominence : float  minimum peak prominence in decades of |receptance|
+
+    Returns
+    -------
+    ndarray  [Hz], ascending
+    """
+    f = np.geomspace(fmin, fmax, n)
+    a = np.abs(receptance(track, f, position, elements_per_bay).values)
+    la = np.log10(a)
+    idx, _ = scipy.signal.find_peaks(la, prominence=prominence)
+    peaks = []
+    for i in idx:  # parabolic refinement in log-frequency
+        if 0 < i < n - 1:
+            y0, y1, y2 = la[i - 1], la[i], la[i + 1]
+            den = y0 - 2 * y1 + y2
+            dx = 0.5 * (y0 - y2) / den if den != 0 else 0.0
+            lf = np.log(f)
+            peaks.append(float(np.exp(lf[i] + dx * (lf[i + 1] - lf[i]))))
+    return np.array(peaks)
