@@ -1,0 +1,23 @@
+"""railbook: vertical railway vehicle-track dynamics (ballast, Rheda 2000, Aftrav).
+
+The public names are fixed by API.md. ``import railbook`` loads numpy, scipy and xarray
+only; plotting and widgets are imported when used.
+"""
+
+from ._version import __version__
+from .irregularity import (band_rms, cosine_defect, dipped_joint, irregularity, profile_psd,
+                           read_profile)
+from .parameters import (ParameterError, Rail, Slab, Track, Vehicle, list_tracks, list_vehicles,
+                         load_track, load_vehicle)
+from .passage import simulate, static_pad_force
+from .results import daf
+from .track import assemble, receptance, track_modes
+from .vehicle import MODELS, vehicle_eigenfrequencies, vehicle_model
+
+__all__ = [
+    "__version__", "ParameterError", "Rail", "Slab", "Track", "Vehicle", "MODELS",
+    "load_track", "load_vehicle", "list_tracks", "list_vehicles", "vehicle_eigenfrequencies",
+    "vehicle_model", "assemble", "receptance", "track_modes", "irregularity", "band_rms",
+    "profile_psd", "read_profile", "dipped_joint", "cosine_defect", "simulate",
+    "static_pad_force", "daf", "sweep",
+]

@@ -26,13 +26,23 @@ def lower_band(A, bw: int) -> np.ndarray:
 
 
 def cholesky(A, bw: int) -> np.ndarray:
-    """Lower banded Cholesky factor of a symmetric positive definite sparse matrix."""
-    return scipy.linalg.cholesky_banded(lower_band(A, bw), lower=True, check_finite=False)
+    """Lower banded Cholesky factor of a symmetric positive definite sparse matrix.
+
+    Row 0 (the diagonal) is returned as its reciprocal, which is what :func:`chol_solve`
+    takes: the solves then multiply instead of divide.
+    """
+    L = scipy.linalg.cholesky_banded(lower_band(A, bw), lower=True, check_finite=False)
+    L[0] = 1.0 / L[0]
+    return L
 
 
 @njit
 def chol_solve(L, b, x, start):
-    """Solve (L L^T) x = b in place into x; b[:start] must be zero (skipped) [-]."""
+    """Solve (L L^T) x = b into x; b[:start] must be zero (skipped).
+
+    L is the factor of :func:`cholesky` (reciprocal diagonal). The inner sums run from the
+    oldest term to the newest so that the dependency chain per row is one multiply-add.
+    """
     bw = L.shape[0] - 1
     n = L.shape[1]
     for i in range(start):
@@ -40,15 +50,78 @@ def chol_solve(L, b, x, start):
     for i in range(start, n):
         s = b[i]
         kmax = min(bw, i - start)
-        for k in range(1, kmax + 1):
+        for k in range(kmax, 0, -1):
             s -= L[k, i - k] * x[i - k]
-        x[i] = s / L[0, i]
+        x[i] = s * L[0, i]
     for i in range(n - 1, -1, -1):
         s = x[i]
         kmax = min(bw, n - 1 - i)
-        for k in range(1, kmax + 1):
+        for k in range(kmax, 0, -1):
             s -= L[k, i] * x[i + k]
-        x[i] = s / L[0, i]
+        x[i] = s * L[0, i]
+
+
+@njit
+def _element_columns(L, elem_dofs, H, tol, cols, lo):
+    """Influence columns K^-1 e_k of each element's 4 DOFs, kept on a window of width W.
+
+    Returns the largest relative magnitude left outside the windows (must be <= tol).
+    """
+    n = L.shape[1]
+    ne = elem_dofs.shape[0]
+    W = cols.shape[2]
+    b = np.zeros(n)
+    x = np.empty(n)
+    worst = 0.0
+    for e in range(ne):
+        dmin = elem_dofs[e, 0]
+        for k in range(4):
+            dmin = min(dmin, elem_dofs[e, k])
+        start = min(max(dmin - H, 0), n - W)
+        lo[e] = start
+        for k in range(4):
+            j = elem_dofs[e, k]
+            b[j] = 1.0
+            chol_solve(L, b, x, j)
+            b[j] = 0.0
+            big = 0.0
+            for i in range(n):
+                big = max(big, abs(x[i]))
+            out = 0.0
+            for i in range(start):
+                out = max(out, abs(x[i]))
+            for i in range(start + W, n):
+                out = max(out, abs(x[i]))
+            worst = max(worst, out / big)
+            for i in range(W):
+                cols[e, k, i] = x[start + i]
+    return worst
+
+
+def element_columns(L, elem_dofs, tol=1e-15):
+    """Truncated influence columns of every element (see :func:`_element_columns`).
+
+    The columns of the effective stiffness decay geometrically away from the load (the
+    mass term a0 M dominates at small time steps); the window grows until what it leaves
+    out is below tol relative to the column's peak, so the truncation is exact to round-off.
+
+    Returns
+    -------
+    cols : ndarray (n_el, 4, W)
+    lo : ndarray (n_el,) of int  first DOF of each element's window
+    """
+    n = L.shape[1]
+    elem_dofs = np.asarray(elem_dofs, np.int64)
+    span = int(np.max(elem_dofs.max(axis=1) - elem_dofs.min(axis=1)))
+    H = 16
+    while True:
+        W = min(n, span + 2 * H + 1)
+        cols = np.empty((len(elem_dofs), 4, W))
+        lo = np.empty(len(elem_dofs), np.int64)
+        worst = _element_columns(L, elem_dofs, H, tol, cols, lo)
+        if worst <= tol or W == n:
+            return cols, lo
+        H *= 2
 
 
 @njit

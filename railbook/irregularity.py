@@ -186,7 +186,7 @@ def irregularity(band="D1", seed=1, length=None, psd="claus_schiehlen", dx=None)
 
     p = get_psd(psd)
     lmin, lmax = band_limits(band)
-    _check_seed(seed)
+    check_seed(seed)
     L = DEFAULT_LENGTH if length is None else length
     if not isinstance(L, (int, float)) or isinstance(L, bool) or not (0 < L <= PERIOD / 2):
         raise ValueError(f"length = {length!r} is not allowed; it must be a number in "
@@ -208,7 +208,7 @@ def irregularity(band="D1", seed=1, length=None, psd="claus_schiehlen", dx=None)
                             "seed": int(seed), "psd": p.name, "rms_analytic": band_rms((lmin, lmax), p)})
 
 
-def _check_seed(seed):
+def check_seed(seed):
     if isinstance(seed, bool) or not isinstance(seed, (int, np.integer)) or seed < 0:
         raise ValueError(f"seed = {seed!r} is not allowed; it must be an integer >= 0")
 

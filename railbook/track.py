@@ -27,8 +27,10 @@ import scipy.signal
 from . import banded, beam
 from .parameters import Track, load_track
 
-#: default rail elements per sleeper bay (from the convergence study, see validation notebook)
-ELEMENTS_PER_BAY = 4
+#: default rail elements per sleeper bay in the frequency domain: the receptance peak at the
+#: pinned-pinned frequency is within 0.2 % of its converged value (1 % at 4, 4 % at 2).
+#: The time domain needs fewer (railbook.passage.ELEMENTS_PER_BAY).
+ELEMENTS_PER_BAY = 8
 
 
 def zhai_ballast_mass(track: Track) -> float:
