@@ -11,6 +11,7 @@ from .parameters import (ParameterError, Rail, Slab, Track, Vehicle, list_tracks
                          load_track, load_vehicle)
 from .passage import simulate, static_pad_force
 from .results import daf
+from .sweep import open_dataset, sweep, to_netcdf
 from .track import assemble, receptance, track_modes
 from .vehicle import MODELS, vehicle_eigenfrequencies, vehicle_model
 
@@ -19,5 +20,5 @@ __all__ = [
     "load_track", "load_vehicle", "list_tracks", "list_vehicles", "vehicle_eigenfrequencies",
     "vehicle_model", "assemble", "receptance", "track_modes", "irregularity", "band_rms",
     "profile_psd", "read_profile", "dipped_joint", "cosine_defect", "simulate",
-    "static_pad_force", "daf", "sweep",
+    "static_pad_force", "daf", "sweep", "to_netcdf", "open_dataset",
 ]

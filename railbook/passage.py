@@ -184,43 +184,65 @@ def simulate(track="ballast", model="quarter_bogie", speed=360.0, profile="D1", 
         spline = scipy.interpolate.CubicSpline(x_prof, r_prof)
         ramp = np.where(s < RAMP_LENGTH, 0.5 * (1 - np.cos(np.pi * s / RAMP_LENGTH)), 1.0)
         rw = spline(xw) * ramp[None, :]
+    F, P, pad, w, zw = run_arrays(tm, vm, veh, xw, rw, dt, law)
+    pads = monitored_pads(tm)
+    return results.passage_dataset(
+        time=t, x_wheel=xw, contact_force=F, primary_force=P, pad_force=pad,
+        rail_deflection=w, wheel_displacement=zw, irregularity=rw, x_pad=tm.x_sleepers[pads],
+        track=trk, vehicle=veh, model=model, speed=v_kmh, profile=label, seed=seed,
+        contact=contact, dt=dt, elements_per_bay=epb, psd=get_psd(psd).name,
+        static_contact_force=veh.static_wheel_load, static_primary_force=veh.static_primary_force,
+        static_pad_force=static_pad_force(trk, veh, epb), wall_time=_time.perf_counter() - t_wall)
+
+
+def run_arrays(tm: TrackModel, vm, veh: Vehicle, xw, rw, dt: float, law: int):
+    """Integrate from static equilibrium for given wheel positions and irregularities.
+
+    Parameters
+    ----------
+    tm : TrackModel
+    vm : VehicleModel
+    veh : Vehicle
+    xw : ndarray (n_wheels, n_steps + 1)  wheel positions at each step [m]
+    rw : ndarray (n_wheels, n_steps + 1)  irregularity under each wheel [m]
+    dt : float  [s]
+    law : int  contact law (railbook.contact.LINEAR or HERTZ)
+
+    Returns
+    -------
+    F, P, pad, w, zw : see railbook.integration.integrate; column 0 is the static state
+    """
+    trk = tm.track
+    epb = tm.elements_per_bay
     elem, Nw = tm.interpolation(xw)
     alpha = tm.local_flexibility(xw)
-
-    # static start: each wheel carries F0 on the smooth rail
+    # static start: each wheel carries F0 on the rail
     F0 = veh.static_wheel_load
     Ls = _static_factor(trk, epb)
     load = np.zeros(tm.n_dof)
-    for w in range(vm.n_wheels):
-        np.add.at(load, tm.elem_dofs[elem[w, 0]], Nw[w, 0] * F0)
+    for k in range(vm.n_wheels):
+        np.add.at(load, tm.elem_dofs[elem[k, 0]], Nw[k, 0] * F0)
     u0 = np.empty(tm.n_dof)
     banded.chol_solve(Ls, load, u0, 0)
     w_rail0 = np.einsum("wk,wk->w", Nw[:, 0], u0[tm.elem_dofs[elem[:, 0]]]) + alpha[:, 0] * F0
     z_w0 = w_rail0 + rw[:, 0] + _contact.static_compression(F0, law, veh.hertz_stiffness,
                                                            veh.hertz_coefficient)
     z0 = static_state(vm, z_w0)
-
     pads = monitored_pads(tm)
+    sr, ss = tm.pad_rail_dof[pads], tm.pad_support_dof[pads]
     centre = tm.rail_w_dof(0.0)
     L, cols, lo = _factor(trk, epb, dt)
     F, P, pad, w, zw = integration.integrate(
-        L, cols, lo, tm.M, tm.C, u0, vm.M, vm.C, vm.K, vm.gravity_load, z0, vm.wheel_dofs, vm.bogie_dofs,
-        tm.elem_dofs, elem, Nw, alpha, rw, law, veh.hertz_stiffness, veh.hertz_coefficient,
-        veh.primary_stiffness, veh.primary_damping, veh.static_primary_force, dt,
-        tm.pad_rail_dof[pads], tm.pad_support_dof[pads], trk.pad_stiffness, trk.pad_damping, centre)
+        L, cols, lo, tm.M, tm.C, u0, vm.M, vm.C, vm.K, vm.gravity_load, z0, vm.wheel_dofs,
+        vm.bogie_dofs, tm.elem_dofs, elem, Nw, alpha, rw, law, veh.hertz_stiffness,
+        veh.hertz_coefficient, veh.primary_stiffness, veh.primary_damping,
+        veh.static_primary_force, dt, sr, ss, trk.pad_stiffness, trk.pad_damping, centre)
     F[:, 0] = F0
     P[:, 0] = veh.static_primary_force
-    sr, ss = tm.pad_rail_dof[pads], tm.pad_support_dof[pads]
     pad[:, 0] = trk.pad_stiffness * (u0[sr] - u0[ss])
     w[0] = u0[centre]
     zw[:, 0] = z0[vm.wheel_dofs]
-    return results.passage_dataset(
-        time=t, x_wheel=xw, contact_force=F, primary_force=P, pad_force=pad,
-        rail_deflection=w, wheel_displacement=zw, irregularity=rw, x_pad=tm.x_sleepers[pads],
-        track=trk, vehicle=veh, model=model, speed=v_kmh, profile=label, seed=seed,
-        contact=contact, dt=dt, elements_per_bay=epb, psd=get_psd(psd).name,
-        static_contact_force=F0, static_primary_force=veh.static_primary_force,
-        static_pad_force=static_pad_force(trk, veh, epb), wall_time=_time.perf_counter() - t_wall)
+    return F, P, pad, w, zw
 
 
 def monitored_pads(tm: TrackModel) -> np.ndarray:

@@ -62,6 +62,7 @@ class TrackModel:
     bandwidth : int  half bandwidth of M, C, K
     rail_phi : ndarray  shear parameter of each rail element
     node_w_dof : ndarray of int  rail deflection DOF of each rail node
+    elements_per_bay : int
     """
 
     track: Track
@@ -78,6 +79,7 @@ class TrackModel:
     bandwidth: int
     rail_phi: np.ndarray
     node_w_dof: np.ndarray
+    elements_per_bay: int
 
     @property
     def n_dof(self) -> int:
@@ -243,7 +245,7 @@ def assemble(track="ballast", elements_per_bay: int = ELEMENTS_PER_BAY) -> Track
     coo = (abs(M) + abs(C) + abs(K)).tocoo()
     bw = int(np.max(np.abs(coo.row - coo.col)))
     return TrackModel(trk, x, x[:-1].copy(), le, elem_dofs, xs, np.array(pad_rail),
-                      np.array(pad_support), M, C, K, bw, phi, rail_w)
+                      np.array(pad_support), M, C, K, bw, phi, rail_w, int(elements_per_bay))
 
 
 def to_banded(A: sp.spmatrix, bw: int) -> np.ndarray:

@@ -1,0 +1,319 @@
+"""Sweeps over track, profile, speed and realisation, with a resumable cache.
+
+Each case (track, profile, speed, seed) is one :func:`railbook.simulate` reduced to its
+amplification factors and extremes. Cases run on any ``concurrent.futures.Executor``
+(default: a local process pool over all cores; ``dask.distributed.Client(...).get_executor()``
+for a cluster). With ``cache=DIR`` each finished case is written to its own JSON file,
+keyed by a hash of everything that determines the result and written atomically, so a
+killed sweep restarted computes only what is missing, and a changed parameter recomputes
+exactly the cases it affects. A corrupted cache file is detected (checksum) and recomputed.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import hashlib
+import itertools
+import json
+import math
+import os
+import sys
+import tempfile
+import time
+import warnings
+from pathlib import Path
+
+import numpy as np
+
+from . import contact as _contact
+from ._version import __version__
+from .irregularity import band_limits, check_seed, get_psd
+from .parameters import as_dict, load_track, load_vehicle
+from .passage import ELEMENTS_PER_BAY, PROFILES, check_speed, check_time_step, simulate
+from .results import daf
+from .vehicle import check_model
+
+#: per-case results (API.md) with units and long names
+VARIABLES = {
+    "daf_contact": ("1", "dynamic amplification factor of the contact force"),
+    "daf_pad": ("1", "dynamic amplification factor of the railpad force"),
+    "daf_primary": ("1", "dynamic amplification factor of the primary suspension force"),
+    "max_contact_force": ("N", "maximum contact force"),
+    "min_contact_force": ("N", "minimum contact force"),
+    "max_pad_force": ("N", "maximum railpad force"),
+    "max_primary_suspension_force": ("N", "maximum primary suspension force"),
+    "contact_loss_time": ("s", "time without wheel-rail contact"),
+}
+
+
+def _as_list(name, values):
+    if isinstance(values, (str, bytes)) or not hasattr(values, "__iter__"):
+        values = [values]
+    values = list(values)
+    if not values:
+        raise ValueError(f"{name} = [] is not allowed; give at least one value")
+    return values
+
+
+def case_key(track, vehicle, model, speed, profile, seed, contact, psd, dt, elements_per_bay):
+    """Hash of everything that determines one case's result (hex SHA-256)."""
+    payload = {"track": as_dict(track), "vehicle": as_dict(vehicle), "model": model,
+               "speed": float(speed), "profile": profile, "seed": int(seed), "contact": contact,
+               "psd": psd, "dt": dt, "elements_per_bay": elements_per_bay, "version": __version__}
+    text = json.dumps(payload, sort_keys=True, default=float)
+    return hashlib.sha256(text.encode()).hexdigest()
+
+
+def _run_case(case: dict) -> dict:
+    """Worker: one passage reduced to scalars (top level, so it pickles)."""
+    ds = simulate(track=case["track"], model=case["model"], speed=case["speed"],
+                  profile=case["profile"], seed=case["seed"], contact=case["contact"],
+                  vehicle=case["vehicle"], dt=case["dt"], elements_per_bay=case["elements_per_bay"],
+                  psd=case["psd"])
+    d = daf(ds)
+    return {k: float(d[k]) for k in VARIABLES}
+
+
+# --- cache files ------------------------------------------------------------------------
+def _checksum(key: str, values: dict) -> str:
+    return hashlib.sha256(json.dumps({"key": key, "values": values}, sort_keys=True).encode()).hexdigest()
+
+
+def write_atomic(path: Path, data: bytes) -> None:
+    """Write a file via a temporary file in the same folder and a rename (never half-written)."""
+    path = Path(path)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            fh.write(data)
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+
+
+def _cache_read(folder: Path, key: str):
+    path = folder / f"{key}.json"
+    if not path.exists():
+        return None
+    try:
+        rec = json.loads(path.read_text())
+        values = rec["values"]
+        ok = (rec.get("key") == key and set(values) == set(VARIABLES)
+              and rec.get("checksum") == _checksum(key, values)
+              and all(isinstance(v, (int, float)) for v in values.values()))
+    except (ValueError, KeyError, TypeError, AttributeError, UnicodeDecodeError):
+        ok = False
+    if not ok:
+        warnings.warn(f"cache file {path} is corrupted; the case is recomputed", RuntimeWarning,
+                      stacklevel=3)
+        return None
+    return values
+
+
+def _cache_write(folder: Path, key: str, case: dict, values: dict) -> None:
+    meta = {k: (v if isinstance(v, (int, float, str)) else getattr(v, "name", str(v)))
+            for k, v in case.items()}
+    rec = {"key": key, "case": meta, "values": values, "checksum": _checksum(key, values)}
+    write_atomic(folder / f"{key}.json", json.dumps(rec, indent=1, sort_keys=True).encode())
+
+
+# --- progress -------------------------------------------------------------------------------
+class _Progress:
+    """A one-line progress bar on stderr; silent unless enabled."""
+
+    def __init__(self, total, cached, enabled):
+        self.total, self.done, self.cached = total, cached, cached
+        self.enabled = enabled
+        self.t0 = time.perf_counter()
+        self._show()
+
+    def step(self):
+        self.done += 1
+        self._show()
+
+    def _show(self):
+        if not self.enabled:
+            return
+        el = time.perf_counter() - self.t0
+        new = self.done - self.cached
+        left = self.total - self.done
+        eta = el / new * left if new else float("nan")
+        width = 30
+        fill = int(width * self.done / max(self.total, 1))
+        eta_s = f"{eta:5.0f}s" if math.isfinite(eta) else "    ?"
+        sys.stderr.write(f"\rsweep [{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} "
+                         f"({self.cached} cached) {el:5.0f}s elapsed, eta {eta_s}")
+        if self.done >= self.total:
+            sys.stderr.write("\n")
+        sys.stderr.flush()
+
+
+# --- the sweep ----------------------------------------------------------------------------
+def sweep(tracks=("ballast", "rheda2000", "aftrav"), profiles=("D1", "D2"),
+          speeds=range(200, 361, 20), seeds=(1, 2, 3), model="quarter_bogie", executor=None,
+          cache=None, *, contact="linear", vehicle="hs17t", psd="claus_schiehlen", dt=None,
+          elements_per_bay=None, progress=None, jobs=None):
+    """Run passages over tracks x profiles x speeds x seeds; DAFs and extremes as a Dataset.
+
+    Parameters
+    ----------
+    tracks : iterable of str, Path or Track  (distinct names)
+    profiles : iterable of {"D1", "D2", "smooth"}
+    speeds : iterable of float  [km/h]
+    seeds : iterable of int  realisations (the same seed is the same rail everywhere)
+    model : str  vehicle model
+    executor : concurrent.futures.Executor, optional  default: a local process pool
+    cache : str or Path, optional  folder of finished cases (created if missing)
+    contact, vehicle, psd, dt, elements_per_bay : as for :func:`railbook.simulate`
+    progress : bool, optional  progress bar on stderr (default: when stderr is a terminal)
+    jobs : int, optional  workers of the default process pool (default: all cores)
+
+    Returns
+    -------
+    xarray.Dataset  dims (track, profile, speed, realization); see API.md
+    """
+    import xarray as xr
+
+    # --- check everything before any computation
+    trks = [load_track(t) for t in _as_list("tracks", tracks)]
+    names = [t.name for t in trks]
+    if len(set(names)) != len(names):
+        raise ValueError(f"tracks = {names!r}: track names must be distinct (give variants their own name)")
+    profs = _as_list("profiles", profiles)
+    for p in profs:
+        if p not in PROFILES:
+            raise ValueError(f"profiles: {p!r} is not allowed; each must be one of {', '.join(PROFILES)}")
+    if len(set(profs)) != len(profs):
+        raise ValueError(f"profiles = {profs!r} must be distinct")
+    spds = [check_speed(s) for s in _as_list("speeds", speeds)]
+    if len(set(spds)) != len(spds):
+        raise ValueError(f"speeds = {spds!r} must be distinct")
+    sds = _as_list("seeds", seeds)
+    for s in sds:
+        check_seed(s)
+    if len(set(sds)) != len(sds):
+        raise ValueError(f"seeds = {sds!r} must be distinct")
+    check_model(model)
+    _contact.check_law(contact)
+    veh = load_vehicle(vehicle)
+    psd_name = get_psd(psd).name
+    epb = ELEMENTS_PER_BAY if elements_per_bay is None else elements_per_bay
+    if jobs is not None and (not isinstance(jobs, int) or jobs < 1):
+        raise ValueError(f"jobs = {jobs!r} is not allowed; it must be an integer >= 1")
+    if executor is not None and not isinstance(executor, cf.Executor):
+        raise ValueError(f"executor = {executor!r} is not allowed; it must be a "
+                         "concurrent.futures.Executor or None")
+    folder = None
+    if cache is not None:
+        folder = Path(cache)
+        folder.mkdir(parents=True, exist_ok=True)
+
+    shape = (len(trks), len(profs), len(spds), len(sds))
+    out = {k: np.full(shape, np.nan) for k in VARIABLES}
+    todo = []
+    for (it, trk), (ip, prof), (iv, spd), (isd, seed) in itertools.product(
+            enumerate(trks), enumerate(profs), enumerate(spds), enumerate(sds)):
+        # the time step of each case as simulate() resolves it (checked here, before any
+        # computation: an explicit dt too coarse for a case is refused now)
+        lmin = band_limits(prof)[0] if prof != "smooth" else math.inf
+        dt_case = check_time_step(dt, spd / 3.6, lmin)
+        case = {"track": trk, "model": model, "speed": spd, "profile": prof, "seed": int(seed),
+                "contact": contact, "vehicle": veh, "dt": dt_case, "elements_per_bay": epb,
+                "psd": psd_name}
+        key = case_key(trk, veh, model, spd, prof, seed, contact, psd_name, dt_case, epb)
+        values = _cache_read(folder, key) if folder else None
+        if values is None:
+            todo.append(((it, ip, iv, isd), key, case))
+        else:
+            for k, v in values.items():
+                out[k][it, ip, iv, isd] = v
+    n_total = int(np.prod(shape))
+    show = sys.stderr.isatty() if progress is None else bool(progress)
+    bar = _Progress(n_total, n_total - len(todo), show)
+    own = None
+    if todo and executor is None:
+        workers = jobs or os.cpu_count() or 1
+        if workers == 1 or len(todo) == 1:
+            executor = _InlineExecutor()
+        else:
+            own = executor = cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)))
+    try:
+        if todo:
+            futures = {executor.submit(_run_case, case): (idx, key, case) for idx, key, case in todo}
+            for fut in cf.as_completed(futures):
+                idx, key, case = futures[fut]
+                values = fut.result()
+                for k, v in values.items():
+                    out[k][idx] = v
+                if folder:
+                    _cache_write(folder, key, case, values)
+                bar.step()
+    finally:
+        if own is not None:
+            own.shutdown(wait=True, cancel_futures=True)
+
+    coords = {
+        "track": ("track", names, {"long_name": "track type"}),
+        "profile": ("profile", profs, {"long_name": "irregularity profile"}),
+        "speed": ("speed", np.array(spds), {"units": "km/h", "long_name": "train speed"}),
+        "realization": ("realization", np.array(sds, dtype=np.int64),
+                        {"long_name": "realisation (random seed of the profile)"}),
+    }
+    data = {k: (("track", "profile", "speed", "realization"), out[k],
+                {"units": VARIABLES[k][0], "long_name": VARIABLES[k][1]}) for k in VARIABLES}
+    ds = xr.Dataset(data, coords=coords)
+    ds["speed_of_max_daf_contact"] = ds["daf_contact"].idxmax("speed")
+    ds["speed_of_max_daf_contact"].attrs = {"units": "km/h", "long_name": "speed of the largest contact DAF"}
+    ds["speed_of_max_daf_pad"] = ds["daf_pad"].idxmax("speed")
+    ds["speed_of_max_daf_pad"].attrs = {"units": "km/h", "long_name": "speed of the largest pad DAF"}
+    ds.attrs = {"model": model, "contact": contact, "vehicle": veh.name, "psd": psd_name,
+                "time_step": "default" if dt is None else float(dt), "elements_per_bay": int(epb),
+                "railbook_version": __version__, "title": "railbook sweep"}
+    for t in trks:
+        for k, v in as_dict(t).items():
+            if isinstance(v, (int, float, str)) and not isinstance(v, bool):
+                ds.attrs[f"track[{t.name}].{k}"] = v
+    for k, v in as_dict(veh).items():
+        if isinstance(v, (int, float, str)) and not isinstance(v, bool):
+            ds.attrs[f"vehicle.{k}"] = v
+    return ds
+
+
+class _InlineExecutor(cf.Executor):
+    """Runs each task at submit time in this process (one worker, no pool start-up)."""
+
+    def submit(self, fn, /, *args, **kwargs):
+        fut = cf.Future()
+        try:
+            fut.set_result(fn(*args, **kwargs))
+        except BaseException as exc:  # noqa: BLE001 - handed to the caller via the future
+            fut.set_exception(exc)
+        return fut
+
+
+def to_netcdf(ds, path) -> Path:
+    """Write a Dataset to netCDF atomically (temporary file, then rename) [path]."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    os.close(fd)
+    try:
+        ds.to_netcdf(tmp, engine="scipy")
+        os.replace(tmp, path)
+    except BaseException:
+        if os.path.exists(tmp):
+            os.unlink(tmp)
+        raise
+    return path
+
+
+def open_dataset(path):
+    """Open a Dataset written by :func:`to_netcdf` (loaded into memory, file closed)."""
+    import xarray as xr
+
+    with xr.open_dataset(path, engine="scipy") as ds:
+        return ds.load()

@@ -1,0 +1,181 @@
+"""Track finite element model against closed forms, convergence and reference solvers."""
+
+import dataclasses
+
+import numpy as np
+import pytest
+import scipy.integrate
+import scipy.linalg
+import scipy.sparse.linalg
+
+import railbook as rb
+from railbook import beam, paper
+from railbook.track import assemble, sleeper_positions, to_banded, zhai_ballast_mass
+
+RAIL = rb.load_track("ballast").rail
+
+
+def test_pinned_pinned_analytic_values():
+    # MODEL.md: about 1067 Hz at 0.60 m and 939 Hz at 0.65 m
+    assert paper.pinned_pinned_frequency("ballast") == pytest.approx(1067, abs=1)
+    assert paper.pinned_pinned_frequency("rheda2000") == pytest.approx(939, abs=1)
+
+
+@pytest.mark.parametrize("span", [0.60, 0.65])
+def test_pinned_pinned_frequency_of_point_supported_rail(span):
+    # a rail over 10 rigid point supports: the lowest mode is the pinned-pinned mode
+    n_spans, epb = 10, 8
+    x = np.linspace(0, n_spans * span, n_spans * epb + 1)
+    n = 2 * len(x)
+    K = np.zeros((n, n))
+    M = np.zeros((n, n))
+    E, I, k, G, A, rho = (RAIL.youngs_modulus, RAIL.second_moment, RAIL.shear_coefficient,
+                          RAIL.shear_modulus, RAIL.area, RAIL.density)
+    for e in range(len(x) - 1):
+        L = x[e + 1] - x[e]
+        d = slice(2 * e, 2 * e + 4)
+        K[d, d] += beam.stiffness(E, I, k, G, A, L)
+        M[d, d] += beam.mass(rho, A, I, L, beam.shear_parameter(E, I, k, G, A, L))
+    pinned = 2 * np.arange(0, len(x), epb)
+    free = np.setdiff1d(np.arange(n), pinned)
+    w2 = scipy.linalg.eigh(K[np.ix_(free, free)], M[np.ix_(free, free)], eigvals_only=True)
+    f_fe = np.sqrt(w2[0]) / (2 * np.pi)
+    f_an = paper.timoshenko_simply_supported(E, I, k, G, A, rho, span)
+    assert f_fe == pytest.approx(f_an, rel=5e-3)  # issue: < 0.5 %
+
+
+def test_track_receptance_peak_converges_to_pinned_pinned():
+    f_an = paper.pinned_pinned_frequency("ballast")
+    epbs = np.array([2, 4, 8])
+    err = []
+    for epb in epbs:
+        peaks = rb.track_modes("ballast", "midspan", fmin=900, fmax=1300, n=1500, elements_per_bay=int(epb))
+        err.append(abs(peaks[np.argmin(abs(peaks - f_an))] - f_an) / f_an)
+    rate = -np.polyfit(np.log(epbs), np.log(err), 1)[0]
+    assert rate > 1.8  # at least second order in the element length
+    assert err[-1] < 5e-3  # the default mesh (8 per bay) is within 0.5 %
+
+
+def _winkler_track(k_foundation, spacing=0.1, kappa=None):
+    trk = rb.load_track("ballast")
+    rail = trk.rail if kappa is None else dataclasses.replace(trk.rail, shear_coefficient=kappa)
+    return dataclasses.replace(trk, name="winkler", length=60.0, sleeper_spacing=spacing,
+                               pad_stiffness=1e13, ballast_stiffness=k_foundation * spacing,
+                               rail=rail)
+
+
+def timoshenko_winkler_deflection(rail, k, F, v=0.0):
+    """Deflection under a point load moving at v on a Timoshenko beam on a Winkler bed [m].
+
+    Steady state in the moving frame, Fourier transform in the wavenumber s:
+    D(s) = kGA s^2 - rho A v^2 s^2 + k - s^2 (kGA)^2 / (EI s^2 - rho I v^2 s^2 + kGA),
+    w(0) = (1 / pi) int_0^inf F / D(s) ds.
+    """
+    E, I, G, A, rho, kap = (rail.youngs_modulus, rail.second_moment, rail.shear_modulus,
+                            rail.area, rail.density, rail.shear_coefficient)
+    s_ = kap * G * A
+
+    def D(s):
+        return (s_ - rho * A * v * v) * s * s + k - s * s * s_**2 / ((E * I - rho * I * v * v) * s * s + s_)
+
+    val, _ = scipy.integrate.quad(lambda s: 1.0 / D(s), 0, np.inf, limit=400, epsabs=0, epsrel=1e-12)
+    return F * val / np.pi
+
+
+def _static_centre_deflection(trk, F):
+    tm = assemble(trk, 2)
+    f = np.zeros(tm.n_dof)
+    j = tm.rail_w_dof(0.0)
+    f[j] = F
+    return scipy.sparse.linalg.spsolve(tm.K.tocsc(), f)[j]
+
+
+def test_static_deflection_winkler_euler():
+    # soft bed, kappa = 1: shear adds E I beta^2 / (kappa G A) ~ 0.3 % of flexibility and the
+    # 0.1 m supports (beta s = 0.08) smear the bed by less: 1 % tolerance covers both
+    k, F = 1e7, 100e3
+    trk = _winkler_track(k, kappa=1.0)
+    beta = (k / (4 * RAIL.youngs_modulus * RAIL.second_moment)) ** 0.25
+    w = _static_centre_deflection(trk, F)
+    assert w == pytest.approx(F * beta / (2 * k), rel=1e-2)
+
+
+def test_static_deflection_winkler_timoshenko():
+    # a realistic bed (100 kN/mm per 0.6 m) where shear adds ~6 %: against the Timoshenko
+    # closed form; what is left is the discreteness of the 0.1 m supports (< 0.5 %)
+    k, F = 100e6 / 0.6, 100e3
+    trk = _winkler_track(k)
+    w = _static_centre_deflection(trk, F)
+    beta = (k / (4 * RAIL.youngs_modulus * RAIL.second_moment)) ** 0.25
+    assert w == pytest.approx(timoshenko_winkler_deflection(trk.rail, k, F), rel=5e-3)
+    assert w / (F * beta / (2 * k)) > 1.03  # the shear flexibility is really there
+
+
+def test_receptance_matches_scipy_banded_solver():
+    tm = assemble("rheda2000", 4)
+    f = np.array([10.0, 164.0, 600.0, 940.0, 2500.0])
+    r = rb.receptance(tm, f, "midspan")
+    bw = tm.bandwidth
+    kb, cb, mb = (to_banded(A, bw) for A in (tm.K, tm.C, tm.M))
+    j = tm.rail_w_dof(0.325)
+    for fi, ri in zip(f, r.values):
+        w = 2 * np.pi * fi
+        b = np.zeros(tm.n_dof, complex)
+        b[j] = 1
+        ref = scipy.linalg.solve_banded((bw, bw), kb + 1j * w * cb - w * w * mb, b)[j]
+        assert ri == pytest.approx(ref, rel=1e-10)
+    assert r.attrs["units"] == "m/N" and r.frequency.attrs["units"] == "Hz"
+
+
+def test_receptance_low_frequency_is_static_flexibility():
+    tm = assemble("ballast", 4)
+    j = tm.rail_w_dof(0.0)
+    f = np.zeros(tm.n_dof)
+    f[j] = 1.0
+    static = scipy.sparse.linalg.spsolve(tm.K.tocsc(), f)[j]
+    assert rb.receptance(tm, [0.0], "sleeper").values[0].real == pytest.approx(static, rel=1e-10)
+
+
+def test_ballast_modes_close_to_table3():
+    peaks = rb.track_modes("ballast", "midspan")
+    assert peaks[0] == pytest.approx(110, rel=0.03)
+    assert peaks[1] == pytest.approx(288, rel=0.03)
+
+
+def test_sleepers_centred_and_aftrav_overhangs_equal():
+    for name in ("ballast", "rheda2000", "aftrav"):
+        trk = rb.load_track(name)
+        xs = sleeper_positions(trk)
+        assert 0.0 in xs
+        assert xs[0] == pytest.approx(-xs[-1])
+        tm = assemble(trk, 2)
+        assert tm.x_nodes[0] == pytest.approx(-trk.length / 2) and tm.x_nodes[-1] == pytest.approx(trk.length / 2)
+    trk = rb.load_track("aftrav")
+    assert len(sleeper_positions(trk)) == 143  # 142 bays of 0.65 m, 0.625 m overhang each side
+
+
+def test_zhai_ballast_mass():
+    trk = rb.load_track("ballast_zhai")
+    t = np.tan(np.radians(35.0))
+    h, le, lb = 0.40, 0.95, 0.273
+    vol = h * (le * lb + (le + lb) * h * t + 4 / 3 * h * h * t * t)
+    assert zhai_ballast_mass(trk) == pytest.approx(1800 * vol)
+    assert 400 < zhai_ballast_mass(trk) < 700
+
+
+def test_matrices_are_sparse_banded_symmetric():
+    for name in rb.list_tracks():
+        tm = assemble(name)
+        assert tm.bandwidth <= 6
+        for A in (tm.M, tm.C, tm.K):
+            assert abs(A - A.T).max() <= 1e-9 * abs(A).max()
+            assert A.nnz < 20 * tm.n_dof
+
+
+def test_bad_inputs():
+    with pytest.raises(ValueError, match="position = 'centre' is not allowed"):
+        rb.receptance("ballast", [100.0], position="centre")
+    with pytest.raises(ValueError, match="elements_per_bay = 3 is not allowed"):
+        assemble("ballast", 3)
+    with pytest.raises(ValueError, match="frequency = .* is not allowed"):
+        rb.receptance("ballast", [-1.0])
