@@ -131,7 +131,7 @@ def _profile_arrays(profile, seed, psd, x_lo, x_hi):
 
 def simulate(track="ballast", model="quarter_bogie", speed=360.0, profile="D1", seed=1,
              contact="linear", vehicle="hs17t", *, dt=None, elements_per_bay=None,
-             psd="claus_schiehlen", x_start=X_START, x_end=X_END):
+             psd="claus_schiehlen", x_start=X_START, x_end=X_END, element_correction=True):
     """Simulate one passage and return the labelled time histories.
 
     Parameters
@@ -147,6 +147,8 @@ def simulate(track="ballast", model="quarter_bogie", speed=360.0, profile="D1", 
     elements_per_bay : int, optional  rail elements per sleeper bay (default 4)
     psd : str  PSD of random profiles (see railbook.irregularity.PSDS)
     x_start, x_end : float  [m]  vehicle reference positions at start and end
+    element_correction : bool  add the exact local flexibility of the loaded rail element
+        (MODEL.md); False only to show what node interpolation alone does
 
     Returns
     -------
@@ -184,7 +186,7 @@ def simulate(track="ballast", model="quarter_bogie", speed=360.0, profile="D1", 
         spline = scipy.interpolate.CubicSpline(x_prof, r_prof)
         ramp = np.where(s < RAMP_LENGTH, 0.5 * (1 - np.cos(np.pi * s / RAMP_LENGTH)), 1.0)
         rw = spline(xw) * ramp[None, :]
-    F, P, pad, w, zw = run_arrays(tm, vm, veh, xw, rw, dt, law)
+    F, P, pad, w, zw = run_arrays(tm, vm, veh, xw, rw, dt, law, element_correction)
     pads = monitored_pads(tm)
     return results.passage_dataset(
         time=t, x_wheel=xw, contact_force=F, primary_force=P, pad_force=pad,
@@ -195,7 +197,8 @@ def simulate(track="ballast", model="quarter_bogie", speed=360.0, profile="D1", 
         static_pad_force=static_pad_force(trk, veh, epb), wall_time=_time.perf_counter() - t_wall)
 
 
-def run_arrays(tm: TrackModel, vm, veh: Vehicle, xw, rw, dt: float, law: int):
+def run_arrays(tm: TrackModel, vm, veh: Vehicle, xw, rw, dt: float, law: int,
+               element_correction: bool = True):
     """Integrate from static equilibrium for given wheel positions and irregularities.
 
     Parameters
@@ -207,6 +210,7 @@ def run_arrays(tm: TrackModel, vm, veh: Vehicle, xw, rw, dt: float, law: int):
     rw : ndarray (n_wheels, n_steps + 1)  irregularity under each wheel [m]
     dt : float  [s]
     law : int  contact law (railbook.contact.LINEAR or HERTZ)
+    element_correction : bool  include the local flexibility of the loaded element
 
     Returns
     -------
@@ -215,7 +219,7 @@ def run_arrays(tm: TrackModel, vm, veh: Vehicle, xw, rw, dt: float, law: int):
     trk = tm.track
     epb = tm.elements_per_bay
     elem, Nw = tm.interpolation(xw)
-    alpha = tm.local_flexibility(xw)
+    alpha = tm.local_flexibility(xw) if element_correction else np.zeros(xw.shape)
     # static start: each wheel carries F0 on the rail
     F0 = veh.static_wheel_load
     Ls = _static_factor(trk, epb)
