@@ -285,8 +285,8 @@ def read_profile(path, units="m", band=None, x_column=0, r_column=1, delimiter="
     d = np.diff(x)
     if np.any(d <= 0):
         i = int(np.flatnonzero(d <= 0)[0])
-        raise ValueError(f"{path}: positions must increase strictly; x = {x[i + 1]!r} m follows "
-                         f"x = {x[i]!r} m (row {i + 2})")
+        raise ValueError(f"{path}: positions must increase strictly; x = {float(x[i + 1])!r} m follows "
+                         f"x = {float(x[i])!r} m (row {i + 2})")
     if band is not None:
         lmin, _ = band_limits(band)
         if d.max() > lmin / SAMPLES_PER_WAVELENGTH * (1 + 1e-9):

@@ -234,27 +234,29 @@ def sweep(tracks=("ballast", "rheda2000", "aftrav"), profiles=("D1", "D2"),
     n_total = int(np.prod(shape))
     show = sys.stderr.isatty() if progress is None else bool(progress)
     bar = _Progress(n_total, n_total - len(todo), show)
-    own = None
-    if todo and executor is None:
-        workers = jobs or os.cpu_count() or 1
-        if workers == 1 or len(todo) == 1:
-            executor = _InlineExecutor()
-        else:
+    def record(idx, key, case, values):
+        for k, v in values.items():
+            out[k][idx] = v
+        if folder:
+            _cache_write(folder, key, case, values)
+        bar.step()
+
+    workers = jobs or os.cpu_count() or 1
+    if todo and executor is None and (workers == 1 or len(todo) == 1):
+        for idx, key, case in todo:  # in this process, each case kept as soon as it is done
+            record(idx, key, case, _run_case(case))
+    elif todo:
+        own = None
+        if executor is None:
             own = executor = cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)))
-    try:
-        if todo:
+        try:
             futures = {executor.submit(_run_case, case): (idx, key, case) for idx, key, case in todo}
             for fut in cf.as_completed(futures):
                 idx, key, case = futures[fut]
-                values = fut.result()
-                for k, v in values.items():
-                    out[k][idx] = v
-                if folder:
-                    _cache_write(folder, key, case, values)
-                bar.step()
-    finally:
-        if own is not None:
-            own.shutdown(wait=True, cancel_futures=True)
+                record(idx, key, case, fut.result())
+        finally:
+            if own is not None:
+                own.shutdown(wait=True, cancel_futures=True)
 
     coords = {
         "track": ("track", names, {"long_name": "track type"}),
@@ -281,18 +283,6 @@ def sweep(tracks=("ballast", "rheda2000", "aftrav"), profiles=("D1", "D2"),
         if isinstance(v, (int, float, str)) and not isinstance(v, bool):
             ds.attrs[f"vehicle.{k}"] = v
     return ds
-
-
-class _InlineExecutor(cf.Executor):
-    """Runs each task at submit time in this process (one worker, no pool start-up)."""
-
-    def submit(self, fn, /, *args, **kwargs):
-        fut = cf.Future()
-        try:
-            fut.set_result(fn(*args, **kwargs))
-        except BaseException as exc:  # noqa: BLE001 - handed to the caller via the future
-            fut.set_exception(exc)
-        return fut
 
 
 def to_netcdf(ds, path) -> Path:
