@@ -94,7 +94,15 @@ def _sweep(args) -> int:
 def _reproduce(args) -> int:
     from .reproduce import reproduce
 
-    failed = reproduce(args.names, out=args.out, cache=args.cache, quiet=args.quiet)
+    import ast
+
+    params = {}
+    for name, value in args.parameter or []:
+        try:
+            params[name] = ast.literal_eval(value)
+        except (ValueError, SyntaxError):
+            params[name] = value
+    failed = reproduce(args.names, out=args.out, cache=args.cache, parameters=params, quiet=args.quiet)
     return 1 if failed else 0
 
 
@@ -137,6 +145,8 @@ def build_parser() -> argparse.ArgumentParser:
     r.add_argument("names", nargs="*", help="notebook names (default: all)")
     r.add_argument("--out", default="results", help="output folder (default: results)")
     r.add_argument("--cache", default=None, help="sweep cache folder (default: OUT/cache)")
+    r.add_argument("-p", "--parameter", nargs=2, action="append", metavar=("NAME", "VALUE"),
+                   help="a notebook parameter (refused if a notebook does not take it)")
     r.add_argument("--quiet", action="store_true")
     r.set_defaults(func=_reproduce)
     return p

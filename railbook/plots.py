@@ -6,6 +6,7 @@ labels come from the data's ``long_name`` and ``units`` attributes.
 
 from __future__ import annotations
 
+import os
 from pathlib import Path
 
 import numpy as np
@@ -45,8 +46,10 @@ def save(fig, output_dir, number_or_name) -> list[Path]:
     out.mkdir(parents=True, exist_ok=True)
     stem = f"fig{number_or_name:02d}" if isinstance(number_or_name, int) else str(number_or_name)
     paths = [out / f"{stem}.png", out / f"{stem}.pdf"]
-    for p in paths:
-        fig.savefig(p, bbox_inches="tight")
+    for p in paths:  # via a temporary file: never a half-written figure
+        tmp = p.with_name(f".{p.name}.tmp")
+        fig.savefig(tmp, bbox_inches="tight", format=p.suffix[1:])
+        os.replace(tmp, p)
     return paths
 
 

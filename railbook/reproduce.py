@@ -7,6 +7,7 @@ notebooks, figures (figNN.png/.pdf), tables (*.csv) and data (*.nc) land in that
 
 from __future__ import annotations
 
+import os
 import shutil
 import sys
 import time
@@ -49,6 +50,9 @@ def reproduce(names=(), out="results", cache=None, parameters=None, quiet=False)
     import papermill as pm
 
     names = list(names) or available()
+    for p in NOTEBOOK_DIR.glob("*.ipynb"):  # check every parameter before running anything
+        if p.stem in names:
+            _check_parameters(p, dict(parameters or {}))
     unknown = [n for n in names if n not in available()]
     if unknown:
         raise ValueError(f"unknown notebook(s) {', '.join(unknown)}; available: {', '.join(available())}")
@@ -69,9 +73,11 @@ def reproduce(names=(), out="results", cache=None, parameters=None, quiet=False)
         if not quiet:
             print(f"[{i}/{len(names)}] {name} ...", end=" ", flush=True)
         t0 = time.perf_counter()
+        partial = out / f".{name}.ipynb.partial"
         try:
-            pm.execute_notebook(str(path), str(out / f"{name}.ipynb"), parameters=params,
+            pm.execute_notebook(str(path), str(partial), parameters=params,
                                 kernel_name="python3", cwd=str(NOTEBOOK_DIR), progress_bar=False)
+            os.replace(partial, out / f"{name}.ipynb")  # never a half-written notebook
         except Exception as exc:  # noqa: BLE001 - reported, the others still run
             failed.append(name)
             if not quiet:

@@ -2,7 +2,6 @@
 
 import numpy as np
 import pytest
-import scipy.integrate
 
 import railbook as rb
 from railbook.irregularity import _harmonics, get_psd

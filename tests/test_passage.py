@@ -8,8 +8,7 @@ import xarray as xr
 
 import railbook as rb
 import railbook.passage as P
-from railbook.track import point_receptance
-from test_track import timoshenko_winkler_deflection
+from railbook.validation import standing_wheel_check, timoshenko_winkler_deflection
 
 
 @pytest.fixture(scope="module")
@@ -25,27 +24,9 @@ def test_standing_wheel_harmonic_irregularity(model, f, veh):
     Tolerance 0.5 % (issue: 1 %): Newmark's period error (w dt)^2 / 12 is below 2e-4 here; the
     rest is what is left of the start-up transient after the settling time.
     """
-    trk = rb.load_track("ballast")
-    tm = P._track_model(trk, 2)
-    vm = rb.vehicle_model(model, veh)
-    w = 2 * np.pi * f
-    dt = min(2e-5, 1 / (100 * f))
-    settle = 1.2 if f < 100 else 0.25  # the P2 resonance near 60 Hz rings longest
-    T = settle + 12 / f
-    t = np.arange(int(T / dt) + 1) * dt
-    r0 = 2e-6
-    ramp = 0.5 * (1 - np.cos(np.pi * np.clip(t / 0.1, 0, 1)))
-    rw = (r0 * np.sin(w * t) * ramp)[None, :]
-    xw = np.full((1, len(t)), 0.3)  # a rail node at mid-span
-    F, *_ = P.run_arrays(tm, vm, veh, xw, rw, dt, 0)
-    sel = t > T - 10 / f
-    A = np.column_stack([np.sin(w * t[sel]), np.cos(w * t[sel]), np.ones(sel.sum())])
-    c, *_ = np.linalg.lstsq(A, F[0, sel], rcond=None)
-    alpha_rail = point_receptance(tm, np.array([f]), tm.rail_w_dof(0.3))[0]
-    alpha_wheel = np.linalg.inv(vm.K - w * w * vm.M + 1j * w * vm.C)[0, 0]
-    ref = r0 / abs(1 / veh.hertz_stiffness + alpha_wheel + alpha_rail)
-    assert np.hypot(c[0], c[1]) == pytest.approx(ref, rel=5e-3)
-    assert c[2] == pytest.approx(veh.static_wheel_load, rel=1e-3)  # mean stays F0
+    res = standing_wheel_check(f, track="ballast", model=model, vehicle=veh)
+    assert res["time_domain"] == pytest.approx(res["frequency_domain"], rel=5e-3)
+    assert res["mean"] == pytest.approx(veh.static_wheel_load, rel=1e-3)  # mean stays F0
 
 
 def test_moving_load_on_winkler_bed():

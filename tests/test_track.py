@@ -4,13 +4,13 @@ import dataclasses
 
 import numpy as np
 import pytest
-import scipy.integrate
 import scipy.linalg
 import scipy.sparse.linalg
 
 import railbook as rb
 from railbook import beam, paper
 from railbook.track import assemble, sleeper_positions, to_banded, zhai_ballast_mass
+from railbook.validation import timoshenko_winkler_deflection
 
 RAIL = rb.load_track("ballast").rail
 
@@ -62,27 +62,6 @@ def _winkler_track(k_foundation, spacing=0.1, kappa=None):
     return dataclasses.replace(trk, name="winkler", length=60.0, sleeper_spacing=spacing,
                                pad_stiffness=1e13, ballast_stiffness=k_foundation * spacing,
                                rail=rail)
-
-
-def timoshenko_winkler_deflection(rail, k, F, v=0.0, c=0.0):
-    """Deflection under a point load moving at v on a Timoshenko beam on a viscoelastic bed [m].
-
-    Steady state in the moving frame xi = x - v t (d/dt = -v d/dxi), Fourier transform in
-    the wavenumber s: D(s) = kGA s^2 - rho A v^2 s^2 + k - i c v s
-    - s^2 (kGA)^2 / (EI s^2 - rho I v^2 s^2 + kGA);  w(0) = (1 / pi) int_0^inf Re(F / D(s)) ds.
-    k [N/m^2] and c [N s/m^2] are the bed's stiffness and damping per unit length.
-    """
-    E, I, G, A, rho, kap = (rail.youngs_modulus, rail.second_moment, rail.shear_modulus,
-                            rail.area, rail.density, rail.shear_coefficient)
-    s_ = kap * G * A
-
-    def D(s):
-        return ((s_ - rho * A * v * v) * s * s + k - 1j * c * v * s
-                - s * s * s_**2 / ((E * I - rho * I * v * v) * s * s + s_))
-
-    val, _ = scipy.integrate.quad(lambda s: (1.0 / D(s)).real, 0, np.inf, limit=400, epsabs=0,
-                                  epsrel=1e-12)
-    return F * val / np.pi
 
 
 def _static_centre_deflection(trk, F):

@@ -93,7 +93,11 @@ plots.receptance_curve(rb.receptance(stiff, f, "midspan"), ax=axes[1],
 for ax, t in zip(axes, ("(a) ballast topologies", "(b) slab tracks")):
     ax.set_title(t)
     ax.legend(fontsize=7)
-plots.save(fig, out, 21);"""),
+plots.save(fig, out, 21)
+import xarray as xr
+curves = xr.Dataset({n: rb.receptance(n, f, "midspan") for n in rb.list_tracks()})
+rb.to_netcdf(xr.Dataset({k: np.abs(v).assign_attrs(units="m/N", long_name=f"|receptance| {k}") for k, v in curves.items()}),
+             out / "receptance.nc");"""),
     md("""
 **Paper vs railbook.** Ballast topology (a) gives 111 and 293 Hz at mid-span (paper: 110, 288).
 The third peak is the pinned-pinned resonance: analytic 1067 Hz for a 0.60 m span (939 Hz for
@@ -125,7 +129,10 @@ plots.profile_plot(r1, ax=axes[0], name="D1 (3-25 m)")
 plots.profile_plot(r2, ax=axes[1], name="D2 (0.05-3 m)", color="C1")
 for ax in axes:
     ax.legend(fontsize=7)
-plots.save(fig, out, 7);"""),
+plots.save(fig, out, 7)
+import xarray as xr
+for band, r in (("D1", r1), ("D2", r2)):
+    rb.to_netcdf(r.to_dataset(), out / f"irregularity_{band}.nc");"""),
     code("""from railbook.irregularity import get_psd
 p = get_psd(psd)
 fig, axes = plots.new_axes(1, 2, figsize=(10, 3.6))
@@ -189,7 +196,7 @@ ax.set_ylabel("rail deflection at the centre [mm]")
 ax.legend()
 plots.save(fig, out, 2)
 for c, ds in runs.items():
-    ds.to_netcdf(out / f"fig02_{c}.nc", engine="scipy")"""),
+    rb.to_netcdf(ds, out / f"fig02_{c}.nc")"""),
     code("""pd.DataFrame({c: rb.daf(ds)[["daf_contact", "daf_pad", "daf_primary"]].to_pandas() for c, ds in runs.items()})"""),
     md("The two laws agree closely, as in the paper: the linearised stiffness is the tangent of Hertz's law at about the static wheel load."),
     golden("""for c, ds in runs.items():
@@ -224,7 +231,9 @@ ax.set_xlabel("time [s]")
 ax.set_ylabel("rail deflection at the centre [mm]")
 ax.set_xlim(0.35, 0.45)
 ax.legend()
-plots.save(fig, out, 5);"""),
+plots.save(fig, out, 5)
+for m, ds in runs.items():
+    rb.to_netcdf(ds, out / f"fig04_{m}.nc");"""),
     code("""pd.DataFrame({m: rb.daf(ds)[["daf_contact", "daf_pad", "daf_primary"]].to_pandas() for m, ds in runs.items()}).T"""),
     md("""The half axle (one mass on k_H carrying (m_b + m_c) g as a constant force) has a single
 mode at 221 Hz; the quarter bogie and 1/8 vehicle give nearly the same rail response, which is
@@ -269,7 +278,11 @@ for ax, prof in zip(axes, ("D1", "D2")):
     ax.legend(fontsize=7)
 axes[-1].set_xlabel("wheel position from the model centre [m]")
 axes[-1].set_xlim(-6, 6)
-plots.save(fig, out, 16);"""),
+plots.save(fig, out, 16)
+for p, ds in runs15.items():
+    rb.to_netcdf(ds, out / f"fig15_{p}.nc")
+for p, ds in runs16.items():
+    rb.to_netcdf(ds, out / f"fig16_{p}.nc");"""),
     md("""
 **Paper vs railbook.** railbook's D1 DAF at 360 km/h on ballast is about 1.2 for this rail; the
 paper's 1.337 belongs to its own (unpublished) realisation: a single realisation of a random
@@ -370,7 +383,7 @@ NOTEBOOKS["validation"] = [
    a Timoshenko beam on a viscoelastic (Winkler) bed.
 """),
     params('track = "ballast"\nspeed = 360.0\nseed = 1\noutput_dir = "results"'),
-    code(SETUP + "\nimport railbook.passage as P\nfrom railbook.track import point_receptance"),
+    code(SETUP + "\nimport railbook.passage as P"),
     code("""dts = [1e-4, 5e-5, 2.5e-5]
 epbs = [2, 4, 8]
 P.STEPS_PER_PERIOD = 2  # the study tries steps coarser than the default check allows
@@ -390,27 +403,14 @@ ax.set_ylabel("max contact force, D2 [kN]")
 ax.legend()
 plots.save(fig, out, 23)
 conv.round(2)"""),
-    code("""veh = rb.load_vehicle()
-tm = P._track_model(rb.load_track(track), P.ELEMENTS_PER_BAY)
-vm = rb.vehicle_model("quarter_bogie", veh)
+    code("""from railbook.validation import standing_wheel_check, timoshenko_winkler_deflection
 rows = []
 for f in (30.0, 60.0, 110.0, 200.0, 300.0, 500.0, 800.0):
-    w = 2 * np.pi * f
-    dt = min(2e-5, 1 / (100 * f))
-    T = (1.2 if f < 100 else 0.25) + 12 / f
-    t = np.arange(int(T / dt) + 1) * dt
-    r0 = 2e-6
-    rw = (r0 * np.sin(w * t) * 0.5 * (1 - np.cos(np.pi * np.clip(t / 0.1, 0, 1))))[None, :]
-    F, *_ = P.run_arrays(tm, vm, veh, np.full((1, len(t)), 0.3), rw, dt, 0)
-    sel = t > T - 10 / f
-    A = np.column_stack([np.sin(w * t[sel]), np.cos(w * t[sel]), np.ones(sel.sum())])
-    c, *_ = np.linalg.lstsq(A, F[0, sel], rcond=None)
-    ar = point_receptance(tm, np.array([f]), tm.rail_w_dof(0.3))[0]
-    aw = np.linalg.inv(vm.K - w * w * vm.M + 1j * w * vm.C)[0, 0]
-    ref_amp = r0 / abs(1 / veh.hertz_stiffness + aw + ar)
-    rows.append({"frequency_hz": f, "time_domain_N": np.hypot(c[0], c[1]), "frequency_domain_N": ref_amp})
+    res = standing_wheel_check(f, track=track, model="quarter_bogie")
+    rows.append({"frequency_hz": f, "time_domain_N": res["time_domain"], "frequency_domain_N": res["frequency_domain"]})
 harm = pd.DataFrame(rows)
 harm["difference_pct"] = 100 * (harm.time_domain_N / harm.frequency_domain_N - 1)
+r0 = 2e-6
 fig, ax = plots.new_axes()
 ax.loglog(harm.frequency_hz, harm.frequency_domain_N / r0 / 1e6, "k-", label="frequency domain")
 ax.loglog(harm.frequency_hz, harm.time_domain_N / r0 / 1e6, "o", label="time domain (Newmark)")
@@ -419,24 +419,18 @@ ax.set_ylabel("contact force per irregularity [N/um]")
 ax.legend()
 plots.save(fig, out, 24)
 harm.round(4)"""),
-    code("""import dataclasses, scipy.integrate
+    code("""import dataclasses
 k, s, c = 1e6, 0.1, 200.0
 wink = dataclasses.replace(rb.load_track("ballast"), name="winkler", sleeper_spacing=s, pad_stiffness=1e13,
                            pad_damping=0.0, sleeper_mass=1e-3, ballast_stiffness=k * s, ballast_damping=c)
-r = wink.rail
-def w_analytic(F, v, cc):
-    E, I, G, A, rho, kap = r.youngs_modulus, r.second_moment, r.shear_modulus, r.area, r.density, r.shear_coefficient
-    sg = kap * G * A
-    D = lambda q: (sg - rho * A * v * v) * q * q + k - 1j * cc * v * q - q * q * sg**2 / ((E * I - rho * I * v * v) * q * q + sg)
-    return F * scipy.integrate.quad(lambda q: (1 / D(q)).real, 0, np.inf, limit=400)[0] / np.pi
 rows = []
 for v_kmh in (100.0, 300.0, 500.0):
     ds = rb.simulate(track=wink, model="half_axle", speed=v_kmh, profile="smooth")
     i = int(np.argmin(np.abs(ds.x_wheel.values[0])))
     F = float(ds.contact_force[0, i])
     rows.append({"speed_kmh": v_kmh, "railbook_mm": float(ds.rail_deflection[i]) * 1e3,
-                 "analytic_mm": w_analytic(F, v_kmh / 3.6, c / s) * 1e3,
-                 "static_mm": w_analytic(F, 0.0, 0.0) * 1e3})
+                 "analytic_mm": timoshenko_winkler_deflection(wink.rail, k, F, v_kmh / 3.6, c / s) * 1e3,
+                 "static_mm": timoshenko_winkler_deflection(wink.rail, k, F) * 1e3})
 mov = pd.DataFrame(rows)
 mov["difference_pct"] = 100 * (mov.railbook_mm / mov.analytic_mm - 1)
 fig, ax = plots.new_axes()
@@ -446,6 +440,8 @@ ax.set_xlabel("train speed [km/h]")
 ax.set_ylabel("deflection under the load [mm]")
 ax.legend()
 plots.save(fig, out, 25)
+harm.to_csv(out / "harmonic_check.csv", index=False)
+mov.to_csv(out / "moving_load_check.csv", index=False)
 mov.round(4)"""),
     golden("""print(bool(conv.abs().loc[["2 elements/bay", "4 elements/bay"], ["dt = 50 us", "dt = 25 us"]].max().max() < 1.0))
 print(bool(harm.difference_pct.abs().max() < 1.0), bool(mov.difference_pct.abs().max() < 1.0))"""),
