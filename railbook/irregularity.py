@@ -75,7 +75,7 @@ _FRA = "FRA track classes (Hamid & Yang 1981; Garg & Dukkipati 1984, Dynamics of
 
 PSDS = {
     "claus_schiehlen": PSD("claus_schiehlen", _cs_form(3.65e-6, 0.0206, 0.8246), 2 * np.pi,
-                           "m^3 (per unit cyclic wavenumber, at Omega = 2 pi f)",
+                           "m^3 (per cycle/m)",
                            "Claus & Schiehlen (1998) via the paper, eqs. (6)-(9): A = 3.65e-6 rad m, "
                            "Omega_r = 0.0206 rad/m, Omega_c = 0.8246 rad/m"),
     "german_low": PSD("german_low", _cs_form(4.032e-7, 0.0206, 0.8246), 1.0, "m^2/(rad/m)",

@@ -73,7 +73,7 @@ def reproduce(names=(), out="results", cache=None, parameters=None, quiet=False)
         if not quiet:
             print(f"[{i}/{len(names)}] {name} ...", end=" ", flush=True)
         t0 = time.perf_counter()
-        partial = out / f".{name}.ipynb.partial"
+        partial = out / f".{name}.partial.ipynb"
         try:
             pm.execute_notebook(str(path), str(partial), parameters=params,
                                 kernel_name="python3", cwd=str(NOTEBOOK_DIR), progress_bar=False)

@@ -477,6 +477,8 @@ def main():
     for name, cells in NOTEBOOKS.items():
         nb = nbf.v4.new_notebook()
         nb.cells = cells
+        for i, c in enumerate(nb.cells):  # stable ids: regenerating gives clean diffs
+            c["id"] = f"{name}-{i:02d}"
         nb.metadata["kernelspec"] = {"name": "python3", "display_name": "Python 3", "language": "python"}
         nb.metadata["language_info"] = {"name": "python"}
         nbf.write(nb, HERE / f"{name}.ipynb")
