@@ -22,8 +22,8 @@ from .track import TrackModel, assemble
 from .vehicle import check_model, static_state, vehicle_model
 
 #: default time step [s] and rail elements per sleeper bay, from the convergence study
-#: (benchmarks/convergence.py): halving either changes the maximum contact force by < 0.5 %
-#: for D2 at 360 km/h on ballast and Rheda 2000
+#: (benchmarks/convergence.py): halving either changes the maximum contact force for D2 at
+#: 360 km/h by at most 0.06 % (dt) and 0.71 % (element length) on the three bundled tracks
 DT = 5e-5
 ELEMENTS_PER_BAY = 2
 #: speed range the model is meant for [km/h]

@@ -3,12 +3,10 @@
 import concurrent.futures as cf
 import dataclasses
 import json
-import os
 import signal
 import subprocess
 import sys
 import time
-from pathlib import Path
 
 import numpy as np
 import pytest

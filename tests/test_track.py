@@ -93,6 +93,25 @@ def test_static_deflection_winkler_timoshenko():
     assert w / (F * beta / (2 * k)) > 1.03  # the shear flexibility is really there
 
 
+@pytest.mark.parametrize("name", ["ballast", "ballast_zhai", "rheda2000", "aftrav"])
+def test_static_force_balance(name):
+    """A static load is carried entirely by the pads and by the ground (to round-off)."""
+    tm = assemble(name, 2)
+    trk = tm.track
+    F = 100e3
+    f = np.zeros(tm.n_dof)
+    f[tm.rail_w_dof(0.65 * 3 if trk.is_slab else 0.6 * 3)] = F
+    u = scipy.sparse.linalg.spsolve(tm.K.tocsc(), f)
+    pads = trk.pad_stiffness * (u[tm.pad_rail_dof] - u[tm.pad_support_dof])
+    assert pads.sum() == pytest.approx(F, rel=1e-9)
+    # ground reactions: the springs to ground (ballast k_b, or the foundation k_c below the
+    # lower support DOF) carry the same load
+    lower = trk.topology in ("ballast_series_foundation", "ballast_mass")
+    ground = tm.pad_support_dof + (1 if lower else 0)
+    k_ground = trk.ballast_stiffness if trk.topology == "sleeper_on_ballast" else trk.foundation_stiffness
+    assert (k_ground * u[ground]).sum() == pytest.approx(F, rel=1e-9)
+
+
 def test_receptance_matches_scipy_banded_solver():
     tm = assemble("rheda2000", 4)
     f = np.array([10.0, 164.0, 600.0, 940.0, 2500.0])
