@@ -214,46 +214,58 @@ def sweep(tracks=("ballast", "rheda2000", "aftrav"), profiles=("D1", "D2"),
 
     shape = (len(trks), len(profs), len(spds), len(sds))
     out = {k: np.full(shape, np.nan) for k in VARIABLES}
-    todo = []
+    pending = {}  # key -> (case, indices): identical cases (a smooth rail, any seed) run once
+    found = {}  # key -> values read from the cache
     for (it, trk), (ip, prof), (iv, spd), (isd, seed) in itertools.product(
             enumerate(trks), enumerate(profs), enumerate(spds), enumerate(sds)):
         # the time step of each case as simulate() resolves it (checked here, before any
         # computation: an explicit dt too coarse for a case is refused now)
         lmin = band_limits(prof)[0] if prof != "smooth" else math.inf
         dt_case = check_time_step(dt, spd / 3.6, lmin)
-        case = {"track": trk, "model": model, "speed": spd, "profile": prof, "seed": int(seed),
+        seed_eff = 0 if prof == "smooth" else int(seed)  # the seed does not enter a smooth rail
+        case = {"track": trk, "model": model, "speed": spd, "profile": prof, "seed": seed_eff,
                 "contact": contact, "vehicle": veh, "dt": dt_case, "elements_per_bay": epb,
                 "psd": psd_name}
-        key = case_key(trk, veh, model, spd, prof, seed, contact, psd_name, dt_case, epb)
-        values = _cache_read(folder, key) if folder else None
-        if values is None:
-            todo.append(((it, ip, iv, isd), key, case))
+        key = case_key(trk, veh, model, spd, prof, seed_eff, contact, psd_name, dt_case, epb)
+        idx = (it, ip, iv, isd)
+        if key in pending:
+            pending[key][1].append(idx)
+            continue
+        if key not in found and folder:
+            values = _cache_read(folder, key)
+            if values is not None:
+                found[key] = values
+        if key in found:
+            for k, v in found[key].items():
+                out[k][idx] = v
         else:
-            for k, v in values.items():
-                out[k][it, ip, iv, isd] = v
-    n_total = int(np.prod(shape))
+            pending[key] = (case, [idx])
+    todo = [(idxs, key, case) for key, (case, idxs) in pending.items()]
+    n_cached = len(found)
+    n_total = len(todo) + n_cached
     show = sys.stderr.isatty() if progress is None else bool(progress)
-    bar = _Progress(n_total, n_total - len(todo), show)
-    def record(idx, key, case, values):
-        for k, v in values.items():
-            out[k][idx] = v
+    bar = _Progress(n_total, n_cached, show)
+    def record(idxs, key, case, values):
+        for idx in idxs:
+            for k, v in values.items():
+                out[k][idx] = v
         if folder:
             _cache_write(folder, key, case, values)
         bar.step()
 
     workers = jobs or os.cpu_count() or 1
     if todo and executor is None and (workers == 1 or len(todo) == 1):
-        for idx, key, case in todo:  # in this process, each case kept as soon as it is done
-            record(idx, key, case, _run_case(case))
+        for idxs, key, case in todo:  # in this process, each case kept as soon as it is done
+            record(idxs, key, case, _run_case(case))
     elif todo:
         own = None
         if executor is None:
             own = executor = cf.ProcessPoolExecutor(max_workers=min(workers, len(todo)))
         try:
-            futures = {executor.submit(_run_case, case): (idx, key, case) for idx, key, case in todo}
+            futures = {executor.submit(_run_case, case): (idxs, key, case) for idxs, key, case in todo}
             for fut in cf.as_completed(futures):
-                idx, key, case = futures[fut]
-                record(idx, key, case, fut.result())
+                idxs, key, case = futures[fut]
+                record(idxs, key, case, fut.result())
         finally:
             if own is not None:
                 own.shutdown(wait=True, cancel_futures=True)

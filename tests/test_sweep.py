@@ -57,16 +57,17 @@ def test_labels_and_values(reference):
 def test_cache_resume_and_changed_parameter(tmp_path, monkeypatch, reference):
     calls = _count_runs(monkeypatch)
     a = rb.sweep(**SMALL, cache=tmp_path, jobs=1)
-    assert len(calls) == 16 and len(list(tmp_path.glob("*.json"))) == 16
+    # 8 D1 cases, and 4 smooth ones: a smooth rail is the same for every seed, computed once
+    assert len(calls) == 12 and len(list(tmp_path.glob("*.json"))) == 12
     xr.testing.assert_identical(a, reference)
     calls.clear()
     b = rb.sweep(**SMALL, cache=tmp_path, jobs=1)
     assert calls == []
     xr.testing.assert_identical(a, b)
-    # a stiffer pad on Rheda recomputes exactly the 8 Rheda cases
+    # a stiffer pad on Rheda recomputes exactly the 6 Rheda cases
     rheda = dataclasses.replace(rb.load_track("rheda2000"), pad_stiffness=60e6)
     c = rb.sweep(**{**SMALL, "tracks": ("ballast", rheda)}, cache=tmp_path, jobs=1)
-    assert len(calls) == 8 and {k[0] for k in calls} == {"rheda2000"}
+    assert len(calls) == 6 and {k[0] for k in calls} == {"rheda2000"}
     xr.testing.assert_equal(c.sel(track="ballast"), a.sel(track="ballast"))  # attrs record the new pad
 
 
@@ -97,12 +98,12 @@ def test_killed_sweep_resumes(tmp_path, monkeypatch, reference):
     proc.send_signal(signal.SIGKILL)
     proc.wait()
     done = len(list(cache.glob("*.json")))
-    assert 3 <= done < 16, "the sweep was to be killed half-way"
+    assert 3 <= done < 12, "the sweep was to be killed half-way"
     for f in cache.glob("*.json"):  # whatever was written is whole
         json.loads(f.read_text())
     calls = _count_runs(monkeypatch)
     ds = rb.sweep(**SMALL, cache=cache, jobs=1)
-    assert len(calls) == 16 - done
+    assert len(calls) == 12 - done
     xr.testing.assert_identical(ds, reference)
 
 
