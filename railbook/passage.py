@@ -38,6 +38,8 @@ STEPS_PER_PERIOD = 10
 #: number of monitored pads, centred on the model centre
 N_PADS = 13
 PROFILES = ("D1", "D2", "smooth")
+#: largest sample spacing of an imported profile [m]: 8 samples per 2 m wavelength
+MAX_PROFILE_SPACING = 0.25
 
 
 @functools.lru_cache(maxsize=16)
@@ -120,12 +122,17 @@ def _profile_arrays(profile, seed, psd, x_lo, x_hi):
     if x[0] > x_lo + 1e-9 or x[-1] < x_hi - 1e-9:
         raise ValueError(f"profile covers x = [{x[0]:g}, {x[-1]:g}] m; the run needs at least "
                          f"[{x_lo:g}, {x_hi:g}] m")
-    lmin = float(profile.attrs.get("wavelength_min", 8 * 0.25))
     spacing = float(np.max(np.diff(x)))
-    allowed = lmin / SAMPLES_PER_WAVELENGTH
+    if "wavelength_min" in profile.attrs:  # a synthetic profile knows its band
+        lmin = float(profile.attrs["wavelength_min"])
+        allowed = lmin / SAMPLES_PER_WAVELENGTH
+        why = f"shortest wavelength {lmin:g} m / {SAMPLES_PER_WAVELENGTH}"
+    else:  # a measured one carries wavelengths down to SAMPLES_PER_WAVELENGTH samples
+        lmin = SAMPLES_PER_WAVELENGTH * spacing
+        allowed = MAX_PROFILE_SPACING
+        why = "a profile must resolve wavelengths of 2 m, the short end of the D1 band"
     if spacing > allowed * (1 + 1e-6):
-        raise ValueError(f"profile: spacing {spacing:g} m is too coarse; at most {allowed:g} m "
-                         f"(shortest wavelength {lmin:g} m / {SAMPLES_PER_WAVELENGTH})")
+        raise ValueError(f"profile: spacing {spacing:g} m is too coarse; at most {allowed:g} m ({why})")
     return x, r, lmin, str(profile.attrs.get("band", "user"))
 
 

@@ -173,3 +173,14 @@ def test_bad_profiles():
         rb.simulate(profile=coarse)
     with pytest.raises(ValueError, match="must be one of D1, D2, smooth or a 1-D xarray.DataArray"):
         rb.simulate(profile=np.zeros(10))
+
+
+def test_measured_profile_sets_the_time_step():
+    """Without a band, a profile carries wavelengths down to 8 samples: 5 mm -> 4 cm, which
+    at 360 km/h is 2500 Hz, so the default step becomes 1 / (10 x 2500 Hz) = 40 us."""
+    x = np.arange(-50, 50.0001, 0.005)
+    prof = xr.DataArray(1e-4 * np.sin(2 * np.pi * x / 0.5), dims="x", coords={"x": x})
+    ds = rb.simulate(profile=prof, speed=360.0)
+    assert ds.attrs["time_step"] == pytest.approx(4e-5, rel=1e-3)
+    with pytest.raises(ValueError, match="at most 4e-05 s"):
+        rb.simulate(profile=prof, speed=360.0, dt=5e-5)
