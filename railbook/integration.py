@@ -131,7 +131,7 @@ def _step_loop(L, cols, lo, Mp, Mi, Md, Cp, Ci, Cd, u, v, acc,
 
 def integrate(L, cols, lo, M, C, u0, Mv, Cv, Kv, fg, z0, wheel_dofs, bogie_dofs, elem_dofs, elem, Nw,
               alpha, rw, law, kh, ch, k1, c1, static_primary, dt, pad_r, pad_s, kp, cp,
-              centre_dof):
+              centre_dof, return_state=False):
     """Run the step loop from a static state; returns the output arrays.
 
     Parameters
@@ -149,6 +149,8 @@ def integrate(L, cols, lo, M, C, u0, Mv, Cv, Kv, fg, z0, wheel_dofs, bogie_dofs,
     law : int  0 linear, 1 Hertz; kh [N/m], ch [N/m^1.5]
     dt : float  [s]
     pad_r, pad_s : ndarray of int  rail and support DOFs of the monitored pads
+
+    return_state : bool  also return the final state {u, v, z, zd} (for energy checks)
 
     Returns
     -------
@@ -174,4 +176,6 @@ def integrate(L, cols, lo, M, C, u0, Mv, Cv, Kv, fg, z0, wheel_dofs, bogie_dofs,
                np.ascontiguousarray(rw), int(law), float(kh), float(ch), float(k1), float(c1),
                float(static_primary), float(dt), 0.5, c, np.asarray(pad_r, np.int64),
                np.asarray(pad_s, np.int64), float(kp), float(cp), int(centre_dof), F, P, pad, w, zw)
+    if return_state:
+        return F, P, pad, w, zw, {"u": u, "v": v, "z": z, "zd": zd}
     return F, P, pad, w, zw

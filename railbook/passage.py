@@ -205,7 +205,7 @@ def simulate(track="ballast", model="quarter_bogie", speed=360.0, profile="D1", 
 
 
 def run_arrays(tm: TrackModel, vm, veh: Vehicle, xw, rw, dt: float, law: int,
-               element_correction: bool = True):
+               element_correction: bool = True, return_state: bool = False):
     """Integrate from static equilibrium for given wheel positions and irregularities.
 
     Parameters
@@ -218,6 +218,7 @@ def run_arrays(tm: TrackModel, vm, veh: Vehicle, xw, rw, dt: float, law: int,
     dt : float  [s]
     law : int  contact law (railbook.contact.LINEAR or HERTZ)
     element_correction : bool  include the local flexibility of the loaded element
+    return_state : bool  also return the initial and final states (energy checks)
 
     Returns
     -------
@@ -243,16 +244,19 @@ def run_arrays(tm: TrackModel, vm, veh: Vehicle, xw, rw, dt: float, law: int,
     sr, ss = tm.pad_rail_dof[pads], tm.pad_support_dof[pads]
     centre = tm.rail_w_dof(0.0)
     L, cols, lo = _factor(trk, epb, dt)
-    F, P, pad, w, zw = integration.integrate(
+    F, P, pad, w, zw, state = integration.integrate(
         L, cols, lo, tm.M, tm.C, u0, vm.M, vm.C, vm.K, vm.gravity_load, z0, vm.wheel_dofs,
         vm.bogie_dofs, tm.elem_dofs, elem, Nw, alpha, rw, law, veh.hertz_stiffness,
         veh.hertz_coefficient, veh.primary_stiffness, veh.primary_damping,
-        veh.static_primary_force, dt, sr, ss, trk.pad_stiffness, trk.pad_damping, centre)
+        veh.static_primary_force, dt, sr, ss, trk.pad_stiffness, trk.pad_damping, centre,
+        return_state=True)
     F[:, 0] = F0
     P[:, 0] = veh.static_primary_force
     pad[:, 0] = trk.pad_stiffness * (u0[sr] - u0[ss])
     w[0] = u0[centre]
     zw[:, 0] = z0[vm.wheel_dofs]
+    if return_state:
+        return F, P, pad, w, zw, {"u0": u0, "z0": z0, **state}
     return F, P, pad, w, zw
 
 

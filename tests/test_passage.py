@@ -184,3 +184,39 @@ def test_measured_profile_sets_the_time_step():
     assert ds.attrs["time_step"] == pytest.approx(4e-5, rel=1e-3)
     with pytest.raises(ValueError, match="at most 4e-05 s"):
         rb.simulate(profile=prof, speed=360.0, dt=5e-5)
+
+
+def test_energy_conserved_without_damping(veh):
+    """Newmark's average-acceleration rule conserves the energy of an undamped linear system.
+
+    A standing wheel (quarter bogie, linear contact, at a rail node) on an undamped track is
+    released by a 10 um step of the irregularity. The first step starts from the old
+    equilibrium's zero acceleration, which the new system does not satisfy, so the energy
+    (kinetic + strain + contact - gravity work) is compared from step 1 on: after 4000
+    more steps it is the same to round-off (1e-9 of what the step put in). With the dampers
+    back, the same release loses energy.
+    """
+    def run(track, vehicle, n):
+        tm = P._track_model(track, 2)
+        vm = rb.vehicle_model("quarter_bogie", vehicle)
+        rw = np.full((1, n + 1), r0)
+        rw[0, 0] = 0.0
+        F, *_, st = P.run_arrays(tm, vm, vehicle, np.full((1, n + 1), x), rw, 5e-5, 0, return_state=True)
+        j = tm.rail_w_dof(x)
+        delta = st["z"][0] - st["u"][j] - r0
+        e = (0.5 * st["v"] @ (tm.M @ st["v"]) + 0.5 * st["u"] @ (tm.K @ st["u"])
+             + 0.5 * st["zd"] @ vm.M @ st["zd"] + 0.5 * st["z"] @ vm.K @ st["z"]
+             + 0.5 * vehicle.hertz_stiffness * delta**2 - vm.gravity_load @ st["z"])
+        return e, F
+
+    r0, x = 1e-5, 0.3
+    trk = dataclasses.replace(rb.load_track("ballast"), name="undamped", pad_damping=0.0, ballast_damping=0.0)
+    v0 = dataclasses.replace(veh, primary_damping=0.0)
+    scale = 0.5 * veh.hertz_stiffness * r0**2  # the energy the step puts in [J]
+    e1, _ = run(trk, v0, 1)
+    e_end, F = run(trk, v0, 4000)
+    assert F.min() > 0  # contact never lost: the system stayed linear
+    assert abs(e_end - e1) < 1e-9 * abs(e1) + 1e-6 * scale
+    d1, _ = run(rb.load_track("ballast"), veh, 1)
+    d_end, _ = run(rb.load_track("ballast"), veh, 4000)
+    assert d1 - d_end > 0.5 * scale
