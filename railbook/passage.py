@@ -12,7 +12,6 @@ import math
 import time as _time
 
 import numpy as np
-import scipy.interpolate
 
 from . import banded, contact as _contact, integration
 from .irregularity import (SAMPLES_PER_WAVELENGTH, check_seed, get_psd,
@@ -190,7 +189,9 @@ def simulate(track="ballast", model="quarter_bogie", speed=360.0, profile="D1", 
     if r_prof is None:
         rw = np.zeros_like(xw)
     else:
-        spline = scipy.interpolate.CubicSpline(x_prof, r_prof)
+        from scipy.interpolate import CubicSpline
+
+        spline = CubicSpline(x_prof, r_prof)
         ramp = np.where(s < RAMP_LENGTH, 0.5 * (1 - np.cos(np.pi * s / RAMP_LENGTH)), 1.0)
         rw = spline(xw) * ramp[None, :]
     F, P, pad, w, zw = run_arrays(tm, vm, veh, xw, rw, dt, law, element_correction)

@@ -22,7 +22,6 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.linalg
 import scipy.sparse as sp
-import scipy.signal
 
 from . import banded, beam
 from .parameters import Track, load_track
@@ -324,6 +323,8 @@ def track_modes(track, position="midspan", fmin=20.0, fmax=2000.0, n=4000,
     -------
     ndarray  [Hz], ascending
     """
+    import scipy.signal  # only here: keeps `import railbook` light
+
     f = np.geomspace(fmin, fmax, n)
     a = np.abs(receptance(track, f, position, elements_per_bay).values)
     la = np.log10(a)
