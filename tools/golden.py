@@ -18,6 +18,7 @@ KEEP = {"nbval-check-output", "keep_output"}
 
 def strip(nb):
     for cell in nb.cells:
+        cell.metadata.pop("execution", None)  # timestamps: noise in git
         if cell.cell_type != "code":
             continue
         if set(cell.metadata.get("tags", [])) & KEEP:
@@ -27,6 +28,13 @@ def strip(nb):
             cell.execution_count = None
     nb.metadata.pop("widgets", None)
     return nb
+
+
+def strip_only(names):
+    """Strip outputs and metadata without executing."""
+    paths = [HERE / f"{n}.ipynb" for n in names] if names else sorted(HERE.glob("*.ipynb"))
+    for p in paths:
+        nbformat.write(strip(nbformat.read(p, as_version=4)), p)
 
 
 def main(names):
@@ -46,4 +54,7 @@ def main(names):
 
 
 if __name__ == "__main__":
-    main(sys.argv[1:])
+    if sys.argv[1:2] == ["--strip-only"]:
+        strip_only(sys.argv[2:])
+    else:
+        main(sys.argv[1:])

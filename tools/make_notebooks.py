@@ -1,6 +1,6 @@
 """Write the workbook's notebooks (source of truth for their cells).
 
-Run: python tools/make_notebooks.py, then python tools/golden.py to execute them and keep
+Run: python tools/make_notebooks.py [NAME ...], then python tools/golden.py [NAME ...] to execute them and keep
 the outputs of the ``nbval-check-output`` cells only. Each notebook: a ``parameters`` cell of
 literals (papermill), derived values in the next cell, figures and numbers in plain cells.
 """
@@ -341,7 +341,7 @@ t7[cols]"""),
         pv = ref.loc[t, f"{col}_{profile}"] if col and t in ref.index else None
         s = sw if scale == 1.0 else sw.assign({var: sw[var] * scale})
         plots.daf_envelope(s, var, t, profile, ax=ax, paper=pv)
-        ax.set_title(f"({letter}) {t}, {profile}")
+        ax.set_title(f"({letter}) {t}, {profile}" if len(tracks_) > 1 else f"{t}, {profile}")
         if ylabel:
             ax.set_ylabel(ylabel)
     plots.save(fig, out, number)
@@ -358,6 +358,15 @@ spd = pd.DataFrame({
     "speed_of_max_daf_primary (mean)": sw.daf_primary.mean("realization").idxmax("speed").to_pandas().stack(),
 })
 spd"""),
+    md("""
+**Speed of the maximum.** The paper finds the largest primary-suspension force at 320 km/h
+(ballast, Fig. 19) and the largest primary DAF at 280 km/h (Rheda, Fig. 20). railbook's
+primary forces fall with speed over 200-360 km/h. The bogie mode (3.82 Hz on the primary
+suspension) is excited by the wavelength v / 3.82 Hz, which is 14.5 m at 200 km/h but leaves
+the D1 band (longest 25 m) above v = 25 m x 3.82 Hz = 344 km/h. What is left at high speed is
+the wheel-on-track response, which the primary suspension filters. The contact DAF, driven by
+the short wavelengths of the band, rises with speed as in the paper (maximum at 360 km/h).
+"""),
     md("""
 **Paper vs railbook.** Both find that the D1 (3-25 m) amplification is similar on all three
 tracks and that the very short wavelengths of D2 separate them, ballast being far worse than
@@ -398,6 +407,7 @@ conv.to_csv(out / "convergence.csv")
 fig, ax = plots.new_axes()
 for e in epbs:
     ax.semilogx(dts, [grid[e, dt] / 1e3 for dt in dts], "o-", label=f"{e} elements per bay")
+ax.axhspan(0.99 * base / 1e3, 1.01 * base / 1e3, color="0.85", zorder=0, label="default +- 1 %")
 ax.set_xlabel("time step [s]")
 ax.set_ylabel("max contact force, D2 [kN]")
 ax.legend()
@@ -473,8 +483,10 @@ sweep.to_dataframe()"""),
 ]
 
 
-def main():
+def main(names=()):
     for name, cells in NOTEBOOKS.items():
+        if names and name not in names:
+            continue
         nb = nbf.v4.new_notebook()
         nb.cells = cells
         for i, c in enumerate(nb.cells):  # stable ids: regenerating gives clean diffs
@@ -486,4 +498,6 @@ def main():
 
 
 if __name__ == "__main__":
-    main()
+    import sys
+
+    main(sys.argv[1:])
