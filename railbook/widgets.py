@@ -127,6 +127,8 @@ class Explorer:
             x = ds["x_wheel"].isel(wheel=0).values
             for p in range(ds.sizes["pad"]):
                 self.axes[1].plot(x, ds["pad_force"].isel(pad=p).values / 1e3, lw=0.6)
+            reach = float(np.abs(ds["x_pad"]).max()) + 2.0  # the monitored pads and 2 m more
+            self.axes[1].set_xlim(-reach, reach)
             self.axes[1].set_xlabel("wheel position from the model centre [m]")
             self.axes[1].set_ylabel("railpad force [kN]")
         if self.daf_vs_speed is not None:
