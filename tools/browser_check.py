@@ -7,6 +7,10 @@ then run `python tools/browser_check.py`: it runs all cells, moves the speed sli
 60 km/h, checks that the DAF line changes, and writes before.png / after.png here.
 """
 
+import time
+
+from playwright.sync_api import sync_playwright
+
 URL = "http://127.0.0.1:8899/lab/tree/explorer.ipynb"
 with sync_playwright() as p:
     b = p.chromium.launch(executable_path="/usr/bin/chromium", headless=True,
