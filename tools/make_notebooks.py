@@ -239,6 +239,14 @@ for m, ds in runs.items():
 mode at 221 Hz; the quarter bogie and 1/8 vehicle give nearly the same rail response, which is
 why the paper (and railbook's default) uses the quarter bogie. With two axles 2.5 m apart the
 rail deflection under each axle is nearly that of one axle: the axles interact little."""),
+    md("""**The paper's frequency argument** (section 2.1): the half axle's single mode (220.9 Hz)
+lies next to Rheda's 230 Hz mode and the sleeper-passing frequency at 360 km/h (166.66 Hz with
+0.60 m). railbook's values for the same three:"""),
+    code("""spacing = rb.load_track(track).sleeper_spacing
+pd.DataFrame({"paper_hz": [220.9, 230.0, 166.66],
+              "railbook_hz": [rb.vehicle_eigenfrequencies("half_axle")[0],
+                              rb.track_modes("rheda2000", "midspan")[1], speed / 3.6 / spacing]},
+             index=["half-axle mode", "Rheda rail-on-pad mode", f"sleeper passing at {speed:g} km/h"]).round(1)"""),
     golden("""for m, ds in runs.items():
     print(m, round(float(ds.rail_deflection.max()) * 1e3, 3))"""),
 ]
