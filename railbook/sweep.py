@@ -301,15 +301,7 @@ def to_netcdf(ds, path) -> Path:
     """Write a Dataset to netCDF atomically (temporary file, then rename) [path]."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    os.close(fd)
-    try:
-        ds.to_netcdf(tmp, engine="scipy")
-        os.replace(tmp, path)
-    except BaseException:
-        if os.path.exists(tmp):
-            os.unlink(tmp)
-        raise
+    write_atomic(path, bytes(ds.to_netcdf(engine="scipy")))
     return path
 
 

@@ -144,8 +144,11 @@ class Explorer:
         return self.fig
 
     def _track_changed(self, change):
-        self.pad.value = load_track(change["new"]).pad_stiffness / 1e6  # triggers update()
-        self.update()
+        kp = load_track(change["new"]).pad_stiffness / 1e6
+        if self.pad.value == kp:
+            self.update()
+        else:
+            self.pad.value = kp  # its observer runs update()
 
     def _ipython_display_(self):
         from IPython.display import display
