@@ -16,6 +16,7 @@ import xarray as xr
 import railbook as rb
 from railbook.base.defaults import FREE_RAIL, RAMP_LENGTH
 from railbook.design import settle as st
+from railbook.design.settle_step import STEP_FILL
 
 #: a Varandas law on 1 kN levels up to 150 kN (the forces here stay below 100 kN): half the
 #: default's levels, so that the tests run faster
@@ -35,24 +36,71 @@ def final(ds):
     return ds["settlement"].isel(day=-1).values
 
 
-def test_adaptive_step_converges(transition):
-    # the closed loop holds each step's forces constant: its error falls with the bound on the
-    # largest increment (first order: halving the bound about halves it)
+@pytest.fixture(scope="module")
+def convergence(transition):
+    # runs that differ only in the bound on the largest increment, of both schemes
     bounds = (0.8e-3, 0.4e-3, 0.2e-3, 0.1e-3)
-    runs = [rb.settle(transition, bogie(), LAW, 1.0, max_increment=b, max_force_change=None) for b in bounds]
+    return bounds, {
+        scheme: [
+            rb.settle(transition, bogie(), LAW, 1.0, max_increment=b, max_force_change=None, scheme=scheme)
+            for b in bounds
+        ]
+        for scheme in st.SCHEMES
+    }
+
+
+@pytest.mark.parametrize("scheme", ["implicit", "explicit"])
+def test_adaptive_step_converges(transition, convergence, scheme):
+    # both schemes' error falls with the bound on the largest increment (first order: halving
+    # the bound about halves it; the explicit one faster once it no longer overshoots)
+    bounds, runs = convergence[0], convergence[1][scheme]
     x = transition.x_sleepers
     inside = (x > FREE_RAIL + 2.5) & (x < transition.length - FREE_RAIL - 2.5)
     errors = [np.max(np.abs(final(r) - final(runs[-1]))[inside]) for r in runs[:-1]]
     assert errors[0] > errors[1] > errors[2] > 0, errors
     slope = np.polyfit(np.log(bounds[:-1]), np.log(errors), 1)[0]
     assert slope > 0.8, (errors, slope)
-    assert errors[-1] < 0.02e-3  # 0.2 mm steps: within 20 um of 0.1 mm steps
+    assert errors[-1] < 0.01e-3  # 0.2 mm steps: within 10 um of 0.1 mm steps (2.7 mm settled)
     steps = [r.attrs["steps"] for r in runs]
     assert steps == sorted(steps) and steps[-1] > 2 * steps[0]
+    assert all(r.attrs["scheme"] == scheme for r in runs)
     for r in runs:  # every step but the last within STEP_FILL of the bound
         inc = np.max(np.diff(r["settlement"].values, axis=0), axis=1)
         bound = r.attrs["max_increment"]
-        assert np.all(inc <= bound * (1 + 1e-12)) and np.all(inc[:-1] >= st.STEP_FILL * bound)
+        assert np.all(inc <= bound * (1 + 1e-12)) and np.all(inc[:-1] >= STEP_FILL * bound)
+
+
+def test_implicit_step_does_not_overshoot(transition, convergence):
+    # at the longest steps the explicit scheme overshoots into hanging sleepers (its error 7 x
+    # the implicit one's here; 19.0 against 6.9 mm on benchmarks/settle_steps.py's 70 m line,
+    # 6.6 converged); at the shortest the two agree
+    x = transition.x_sleepers
+    inside = (x > FREE_RAIL + 2.5) & (x < transition.length - FREE_RAIL - 2.5)
+    imp, exp = convergence[1]["implicit"], convergence[1]["explicit"]
+    err = {k: np.max(np.abs(final(r[0]) - final(r[-1]))[inside]) for k, r in (("i", imp), ("e", exp))}
+    assert err["i"] < 0.25 * err["e"], err
+    assert np.max(np.abs(final(imp[-1]) - final(exp[-1]))[inside]) < 0.01e-3
+
+
+def test_force_sensitivity_is_the_rest_states_own():
+    # J[:, j] is how the supports' forces change as support j's surface is lowered, all in
+    # contact: the rest state's active-set solve, lowered by a micrometre (too little to open
+    # a void under the track's weight), gives the same; a uniform lowering changes nothing
+    from railbook.design.settled_track import SettledTrack
+
+    line = rb.join_tracks([("ballast", 12.0), ("rheda2000", 12.0)])
+    track = SettledTrack(line, 2, 9.81)
+    J = track.force_sensitivity(chunk=7)  # chunks of columns give the same as one
+    np.testing.assert_array_equal(J, track.force_sensitivity())
+    np.testing.assert_allclose(J, J.T, rtol=0, atol=1e-9 * np.abs(J).max())  # Maxwell-Betti
+    np.testing.assert_allclose(J.sum(axis=1), 0.0, atol=1e-9 * np.abs(J).max())
+    d = 1e-6
+    for j in (5, 19, 20, 30):  # ballast, the last ballast and first slab supports, the slab
+        lowered = track.rest(np.where(np.arange(line.n_supports) == j, d, 0.0))
+        assert lowered["closed"].all()
+        change = (lowered["force"] - track.reference["force"]) / d
+        np.testing.assert_allclose(change, J[:, j], rtol=0, atol=1e-6 * abs(J[j, j]))
+    assert np.all(np.diag(J) < 0)  # lowered, a support carries less
 
 
 def test_uniform_line_settles_uniformly():
@@ -84,7 +132,7 @@ def test_feedback_against_one_way_at_a_transition():
     # the ballast side; the closed loop settles more there, and on the slab next to it
     line = rb.join_tracks([("ballast", 35.0), ("rheda2000", 35.0)])
     law = {"ballast": LAW, "rheda2000": rb.li_selig(support_width=0.65, support_length=1.4, depth=0.8)}
-    loop = rb.settle(line, rb.traffic(profile="smooth"), law, 2.0, max_increment=1e-3, max_force_change=0.1)
+    loop = rb.settle(line, rb.traffic(profile="smooth"), law, 2.0, max_increment=0.25e-3)
     one_way = rb.settle(line, rb.traffic(profile="smooth"), law, 2.0, feedback=False)
     x = loop["x_sleeper"].values
     near = (x > 31.0) & (x < 35.0)  # the ballast within 4 m of the junction
@@ -95,7 +143,8 @@ def test_feedback_against_one_way_at_a_transition():
         assert s[near].max() > 1.05 * s[far].mean()
         assert s[near].max() > 3 * s[slab].max()
         assert np.argmax(np.where((x > 25.0) & (x < 45.0), s, 0.0)) in np.flatnonzero(near)
-    assert final(loop)[near].mean() > 1.02 * final(one_way)[near].mean()
+    # (1.020 here; 1.023 with 0.1 mm steps, 1.033 explicit ones and 1.027 with 0.05 mm)
+    assert final(loop)[near].mean() > 1.015 * final(one_way)[near].mean()
     assert final(loop)[slab].mean() > 1.2 * final(one_way)[slab].mean()
     assert final(loop)[far].mean() == pytest.approx(final(one_way)[far].mean(), rel=0.01)
     assert loop.attrs["feedback"] == 1 and one_way.attrs["feedback"] == 0

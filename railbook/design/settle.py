@@ -12,9 +12,13 @@ iterative procedure):
    its train: ``traffic(simulated_cars=1)``; the train's axles count the cycles);
 2. **force the law sees**: that dynamic peak plus the support's static share of the track's
    own weight (railbook's dynamics carry no gravity, so the two add);
-3. **step**: the number of days is chosen so that the largest settlement increment over the
-   sleepers is ``max_increment`` (bisected: every law's settlement grows with the cycles), the
-   last step ending at ``days``; the law's incremental interface gives the increment;
+3. **step** (railbook.design.settle_step): the number of days is chosen so that the largest
+   settlement increment over the sleepers is ``max_increment`` (bisected: every law's
+   settlement grows with the cycles), the last step ending at ``days``; the law's incremental
+   interface gives the increment, under the forces of the step's end as the track's statics
+   predicts them (linearly implicit, ``scheme="implicit"``) or of its start (explicit);
+   a step whose next passage departs from the forces predicted by more than
+   ``max_force_change`` is taken again, shorter;
 4. **track**: the sleepers' supports are lowered by their settlement and the track's rest
    state under its own weight found on unilateral supports (railbook.design.settled_track):
    where a sleeper cannot reach its support it hangs, with a gap; the rail's rest deflection
@@ -48,6 +52,7 @@ from ..line import Line
 from ..parameter_files import list_tracks
 from ..parameters import Track, Vehicle, as_dict
 from . import settlement as _laws
+from .settle_step import SCHEMES, Sensitivity, force_change, step
 from .settled_track import SettledTrack, fed_profile, random_profile
 
 __all__ = ["Traffic", "peak_support_forces", "settle", "traffic"]
@@ -56,18 +61,12 @@ __all__ = ["Traffic", "peak_support_forces", "settle", "traffic"]
 AXLES_PER_CAR = 4
 #: the default bound on the largest settlement increment of a step [m]
 MAX_INCREMENT = 0.5e-3
-#: the default bound on a step's change of the peak support forces, relative to their mean
-#: (a larger change rejects the step, taken again with a smaller bound, down to MIN_BOUND x
-#: max_increment; the next step's bound aims at SAFETY x the allowed change; a change that
-#: a step of half the bound or less leaves above JUMP x itself is a jump, and taken)
-MAX_FORCE_CHANGE, MIN_BOUND, SAFETY, JUMP = 0.05, 1.0 / 64, 0.8, 0.7
-#: a sleeper whose peak support force is below this fraction of the mean peak is one no wheel
-#: reaches (a hanging sleeper's void deeper than the rail's deflection): left out of the
-#: force control (:func:`_force_change`)
-UNREACHED = 0.02
-#: trials of a step's days; a step is taken as soon as its largest increment lies
-#: within STEP_FILL of the bound
-BISECTIONS, STEP_FILL = 60, 0.97
+#: the default bound on how far the next passage's peak support forces depart from those the
+#: step predicted, relative to their mean (a larger change rejects the step, taken again with
+#: a smaller bound, down to MIN_BOUND x max_increment; the next step's bound aims at SAFETY x
+#: the allowed change; a change that a step of half the bound or less leaves above JUMP x
+#: itself is a jump, and taken)
+MAX_FORCE_CHANGE, MIN_BOUND, SAFETY, JUMP = 0.1, 1.0 / 64, 0.8, 0.7
 #: what is flagged in every result (docs/model.md, "Settlement")
 FLAGGED = (
     "one simulated car stands for its train (the train's axles count the cycles, each at the "
@@ -277,7 +276,7 @@ def _law_groups(line: Line, law) -> list:
     return groups
 
 
-def _key(line, trafs, groups, days, feedback, bound, force_tol, epb) -> str:
+def _key(line, trafs, groups, days, feedback, bound, force_tol, epb, scheme) -> str:
     payload = {
         "line": as_dict(line),
         "traffic": [t.record() for t in trafs],
@@ -287,6 +286,7 @@ def _key(line, trafs, groups, days, feedback, bound, force_tol, epb) -> str:
         "max_increment": bound,
         "max_force_change": force_tol,
         "elements_per_bay": epb,
+        "scheme": scheme,
         "version": __version__,
     }
     return hashlib.sha256(json.dumps(payload, sort_keys=True, default=float).encode()).hexdigest()
@@ -410,6 +410,7 @@ def settle(
     elements_per_bay=None,
     cache=None,
     progress=None,
+    scheme="implicit",
 ):
     """The settlement of a line's supports under traffic, with the track it makes (module docstring).
 
@@ -425,16 +426,21 @@ def settle(
     days : float  [day]  > 0
     feedback : bool  the closed loop (True) or the forces of the initial line throughout (False)
     max_increment : float  [m]  > 0, the largest settlement increment of a step over the sleepers
-    max_force_change : float or None  [-]  > 0, the largest change of a traffic type's peak
-        support force over a step (where every wheel passes), relative to its mean peak force; a
-        step that changes more is retried shorter, unless halving it no longer helps (a void
-        opening under a bonded sleeper: a jump any step makes). None (or ``feedback=False``):
-        only ``max_increment`` bounds the step
+    max_force_change : float or None  [-]  > 0, the largest departure of a traffic type's peak
+        support forces after a step (where every wheel passes) from those the step predicted
+        (explicit: its start's), relative to its mean peak force; a step that departs more is
+        retried shorter, unless halving it no longer helps (a void opening under a bonded
+        sleeper: a jump any step makes). None (or ``feedback=False``): only ``max_increment``
+        bounds the step
     max_steps : int  most steps (a run that would need more is stopped with a RuntimeError)
     elements_per_bay : int, optional  of the dynamics and the rest state (default ELEMENTS_PER_BAY)
     cache : str or Path, optional  folder keeping every finished step (resume)
     progress : bool, callable or None  a line on stderr (None: when stderr is a terminal), or a
         callback(day, days, step)
+    scheme : {"implicit", "explicit"}  the step (railbook.design.settle_step): the law sees the
+        forces of the step's end as the track's statics predicts them (linearly implicit: the
+        load that a settling sleeper sheds onto its neighbours is stable for any step) or the
+        forces of its start (explicit, as Nielsen & Li 2018); the one-way method is explicit
 
     Returns
     -------
@@ -463,8 +469,9 @@ def settle(
     epb = ELEMENTS_PER_BAY if elements_per_bay is None else check_elements_per_bay(elements_per_bay)
     if progress is not None and not callable(progress) and not isinstance(progress, (bool, np.bool_)):
         checks.refuse("progress", progress, "True, False, None or a callable(day, days, step)")
+    scheme = checks.choice("scheme", scheme, SCHEMES) if feedback else "explicit"
     dyn = _Dynamics(base, trafs, epb)  # every passage built and checked
-    key = _key(base, trafs, groups, days, feedback, bound, force_tol, epb)
+    key = _key(base, trafs, groups, days, feedback, bound, force_tol, epb, scheme)
     store = _Steps(cache, key)
     track = dyn.track
     per_day = np.array([t.cycles_per_day for t in trafs])
@@ -509,6 +516,7 @@ def settle(
         store.save(0, _pack(rows[0], groups))
     show(rows[-1]["day"], len(rows) - 1, cached)
     checked = dyn.interior()  # the force changes that shrink a step: where every wheel passes
+    J = Sensitivity(track.force_sensitivity()) if scheme == "implicit" else None
     while rows[-1]["day"] < days:
         if len(rows) > max_steps:
             raise RuntimeError(
@@ -519,11 +527,11 @@ def settle(
         guess = last["day"] - rows[-2]["day"] if len(rows) > 1 else None
         b, rejected, before = float(last["bound"]), 0, math.inf
         while True:
-            dt, ds, states = _step(groups, last, per_day, days - last["day"], b, n, guess)
+            dt, ds, states, predicted = step(groups, last, per_day, days - last["day"], b, n, guess, J)
             day = days if dt >= days - last["day"] else last["day"] + dt
             s = last["settlement"] + ds
             new = row(day, s, states, last["cycles"] + per_day * dt, track.rest(s, last["closed"]))
-            change = _force_change(last["peak"], new["peak"], checked)
+            change = force_change(predicted, new["peak"], checked)
             # the change grows about in proportion to the step: the next bound aims at
             # SAFETY x force_tol, growing at most 2 times, shrinking at least 2 times on a rejection
             aim = SAFETY * force_tol / change if change > 0 else math.inf
@@ -548,7 +556,7 @@ def settle(
         rows.append(new)
         store.save(len(rows) - 1, _pack(rows[-1], groups))
         show(day, len(rows) - 1, cached)
-    return _dataset(rows, base, trafs, groups, feedback, bound, force_tol, epb, track)
+    return _dataset(rows, base, trafs, groups, feedback, bound, force_tol, epb, track, scheme)
 
 
 class _Dynamics:
@@ -657,81 +665,7 @@ def peak_support_forces(line, traffic, elements_per_bay=None):
     )
 
 
-def _force_change(old, new, where) -> float:
-    """The largest change of a traffic type's peak support force over the sleepers ``where``,
-    relative to that type's mean peak force there, leaving out the sleepers that no wheel
-    reaches before or after (a peak below UNREACHED x that mean): a hanging sleeper whose void
-    is about as deep as the rail's deflection under a wheel is reached or not, a threshold no
-    shorter step resolves (its force jumps between 0 and some 20-30 kN), and its settlement
-    stops while no wheel reaches it."""
-    mean = np.mean(old[:, where], axis=1, keepdims=True)
-    reached = (old >= UNREACHED * mean) & (new >= UNREACHED * mean)
-    change = np.where(reached, np.abs(new - old), 0.0)[:, where]
-    return float(np.max(np.max(change, axis=1) / mean[:, 0]))
-
-
-def _increments(groups, row, forces, cycles, n):
-    ds, states = np.zeros(n), []
-    for (p, idx), state in zip(groups, row["states"]):
-        try:
-            d, st = p.increment(state, forces[:, idx], cycles)
-        except ValueError as exc:
-            raise ValueError(
-                f"at day {row['day']:g}, the law {type(p).__name__} refuses the forces: {exc}"
-            ) from None
-        ds[idx] = d
-        states.append(st)
-    return ds, states
-
-
-def _step(groups, row, per_day, remaining, bound, n, guess=None):
-    """(days, settlement increment, law states) of the next step: its largest increment at
-    most ``bound`` (and at least STEP_FILL of it), or the remaining days if they settle less.
-
-    The largest increment m(dt) grows with the days dt (every law's settlement grows with the
-    cycles), about as a power of them: the next trial is the power law through the bracket's
-    ends (log-log regula falsi; from the upper end alone, through its last two trials, or the
-    step before's days ``guess``), kept strictly inside the bracket, else its geometric mean."""
-    forces = row["peak"]
-
-    def trial(dt):
-        ds, states = _increments(groups, row, forces, per_day * dt, n)
-        return float(ds.max()), ds, states
-
-    m, ds, states = trial(remaining)
-    if m <= bound:
-        return remaining, ds, states
-    target = 0.5 * (1.0 + STEP_FILL) * bound
-    lo, hi, his = None, (remaining, m), [(remaining, m)]
-    dt = guess if guess is not None and 0.0 < guess < remaining else None
-    for _ in range(BISECTIONS):
-        if dt is None:
-            if lo is not None and lo[1] > 0:
-                p = math.log(hi[1] / lo[1]) / math.log(hi[0] / lo[0])
-                dt = lo[0] * (target / lo[1]) ** (1.0 / p) if p > 0 else None
-            else:
-                p = (
-                    math.log(his[-1][1] / his[-2][1]) / math.log(his[-1][0] / his[-2][0])
-                    if len(his) > 1
-                    else 1.0
-                )
-                dt = hi[0] * (target / hi[1]) ** (1.0 / p) if p > 0 else None
-            low = lo[0] if lo is not None else 0.0
-            if dt is None or not (low < dt < hi[0]) or not math.isfinite(dt):
-                dt = math.sqrt(low * hi[0]) if low > 0 else 0.125 * hi[0]
-        m, ds, states = trial(dt)
-        if m <= bound:
-            if m >= STEP_FILL * bound:
-                return dt, ds, states
-            lo, best = (dt, m), (dt, ds, states)
-        else:
-            hi = (dt, m)
-            his.append(hi)
-        dt = None
-    return best if lo is not None else (hi[0], *trial(hi[0])[1:])  # pragma: no cover
-
-
-def _dataset(rows, line, trafs, groups, feedback, bound, force_tol, epb, track):
+def _dataset(rows, line, trafs, groups, feedback, bound, force_tol, epb, track, scheme):
     import xarray as xr
 
     day = np.array([r["day"] for r in rows])
@@ -803,6 +737,7 @@ def _dataset(rows, line, trafs, groups, feedback, bound, force_tol, epb, track):
         "steps": len(rows) - 1,
         "rejected_steps": int(sum(int(r["rejected"]) for r in rows)),
         "elements_per_bay": epb,
+        "scheme": scheme,
         "gravity": track.gravity,
         "track_mass": track.mass,
         "gaps_clipped": int(max(int(r["clipped"]) for r in rows)),

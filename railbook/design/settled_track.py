@@ -143,6 +143,36 @@ class SettledTrack:
             "rail": u[self.tm.pad_rail_dof],
         }
 
+    def force_sensitivity(self, chunk=64) -> np.ndarray:
+        """(n_supports, n_supports) [N/m] ``J[i, j] = dF_i / dlevel_j``: how the force of support
+        ``i`` changes as the surface of support ``j`` is lowered, every support in contact (as
+        under a wheel, whose load closes the small voids; linear, so the same whatever the
+        loads). With ``C = B K^-1 B^T`` the compressions' flexibility (``B`` top minus bottom
+        DOF), ``J = diag(k) (C diag(k) - I)``; a uniform lowering moves the track down without
+        a force, ``J 1 = 0`` (to rounding; tested)."""
+        import scipy.sparse as sp
+
+        from .. import banded
+
+        top, bot, k = self.top, self.bot, self.k
+        n, has = len(k), bot >= 0
+        rows = np.concatenate([top, bot[has], top[has], bot[has]])
+        cols = np.concatenate([top, bot[has], bot[has], top[has]])
+        vals = np.concatenate([k, k[has], -k[has], -k[has]])
+        L = banded.cholesky(
+            self.tm.K + sp.csr_matrix((vals, (rows, cols)), shape=self.tm.K.shape), self.tm.bandwidth
+        )
+        C = np.zeros((n, n))
+        for j0 in range(0, n, chunk):  # K^-1 B^T a chunk of columns at a time
+            j = np.arange(j0, min(n, j0 + chunk))
+            bt = np.zeros((self.tm.n_dof, len(j)))
+            bt[top[j], np.arange(len(j))] = 1.0
+            hj = has[j]
+            bt[bot[j][hj], np.flatnonzero(hj)] = -1.0
+            x = banded.solve(L, bt)
+            C[:, j] = x[top] - np.where(has[:, None], x[np.maximum(bot, 0)], 0.0)
+        return k[:, None] * (C * k[None, :] - np.eye(n))
+
     def rail_at(self, u, x) -> np.ndarray:
         """[m] the rail's deflection at positions x [m] along the line (the elements' own
         shape functions: exact for the static loads at the nodes)."""

@@ -293,7 +293,8 @@ class Varandas(_Law):
                 touched, (np.minimum(f[None, :], upper) / self.F0) ** (self.alpha + 1) - u_lower, 0.0
             )
             r += n * touched
-        weight = np.divide(_power_sum(counts, counts + r, self.beta), r, out=np.zeros(r.shape), where=r > 0)
+        weight, t = np.zeros(r.shape), r > 0  # (only the levels the step touches: the rest weigh 0)
+        weight[t] = _power_sum(counts[t], counts[t] + r[t], self.beta) / r[t]
         return self._scale * np.sum(w * weight, axis=0), {"counts": counts + r}
 
 
