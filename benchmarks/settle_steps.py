@@ -1,10 +1,13 @@
 """The closed loop's steps against its accuracy (docs/model.md, "Settlement", the loop):
 a 70 m ballast -> Rheda 2000 line under 60 trains a day (hs17t, full car, 300 km/h, smooth
 rail), 30 days; the largest final settlement next to the slab and the steps of the default
-step control (5 % force control, 1 and 2 mm bounds), and of the bound alone from 1 mm down to
-0.0625 mm, the converged reference. Prints one line per run; takes about a minute and a half.
+step (linearly implicit, 10 % force control, 0.5 mm bound; and 1 mm), of tighter and looser
+force controls, and of the explicit step with the 5 % control it needs (1 mm bound); with
+--reference, the bound alone from 1 mm down to 0.0625 mm for both schemes (the implicit one
+at 0.0625 mm is the converged reference). Prints one line per run; takes about a minute
+(three with --reference).
 
-Run: python benchmarks/settle_steps.py [--reference]  (--reference: the bound-only runs too)
+Run: python benchmarks/settle_steps.py [--reference]
 """
 
 import argparse
@@ -35,11 +38,15 @@ def main(argv=None):
         "rheda2000": rb.li_selig(support_width=0.65, support_length=1.4, depth=0.8),
     }
     traffic = rb.traffic(profile="smooth")
+    run(line, law, traffic)  # the defaults
     run(line, law, traffic, max_increment=1e-3)
-    run(line, law, traffic, max_increment=2e-3)
+    run(line, law, traffic, max_force_change=0.05)
+    run(line, law, traffic, max_force_change=0.2)
+    run(line, law, traffic, max_increment=1e-3, max_force_change=0.05, scheme="explicit")
     if a.reference:
-        for b in (1e-3, 0.5e-3, 0.25e-3, 0.125e-3, 0.0625e-3):
-            run(line, law, traffic, max_increment=b, max_force_change=None)
+        for scheme in ("implicit", "explicit"):
+            for b in (1e-3, 0.5e-3, 0.25e-3, 0.125e-3, 0.0625e-3):
+                run(line, law, traffic, max_increment=b, max_force_change=None, scheme=scheme)
 
 
 if __name__ == "__main__":

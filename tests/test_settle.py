@@ -268,7 +268,7 @@ def test_unknown_law_parameter_and_cache_file(tmp_path):
 
 
 def test_nan_forces_are_refused_by_the_law(monkeypatch):
-    def nan_peaks(self, rest, day=0.0):
+    def nan_peaks(self, rest, voided=None, day=0.0):
         return np.full((len(self.trafs), self.line.n_supports), np.nan)
 
     monkeypatch.setattr(st._Dynamics, "peaks", nan_peaks)
@@ -307,3 +307,32 @@ def test_rest_state_of_a_settled_transition():
         warnings.simplefilter("error")
         again = track.rest(np.where(x < 15.0, 3e-3, 0.0), closed=np.zeros(line.n_supports, bool))
     assert np.array_equal(again["closed"], rest["closed"])
+
+
+def test_a_support_that_has_hung_stays_unilateral_until_it_carries_again():
+    # SettledTrack.voided: the hysteresis that keeps a support resting on its support with no
+    # preload (the slab's first one at a settled junction) from flipping between bonded and
+    # unilateral on a micrometre of gap
+    from railbook.design.settled_track import GAP_TOL, REBOND, VOID_MIN, SettledTrack
+
+    line = rb.join_tracks([("ballast", 15.0), ("rheda2000", 15.0)])
+    track = SettledTrack(line, 2, 9.81)
+    x = line.x_sleepers
+    assert np.all(track.share > 0) and track.share.sum() == pytest.approx(track.load.sum(), rel=1e-9)
+    rest = track.rest(np.where(x < 15.0, 3e-3, 0.0))
+    hang = rest["gap"] >= GAP_TOL
+    assert hang.any() and np.array_equal(track.voided(rest), hang)
+    # three supports that hung before, in contact now: with 0.3, 0.49 and 0.51 of their share
+    # of the weight, the first two stay unilateral, the third is bonded again
+    j = np.flatnonzero(~hang)[:3]
+    force = rest["force"].copy()
+    force[j] = np.array([0.3, 0.49, 0.51]) * track.share[j]
+    before = hang.copy()
+    before[j] = True
+    again = track.voided({"gap": rest["gap"], "force": force}, before)
+    assert REBOND == 0.5 and np.array_equal(again[j], [True, True, False])
+    assert np.array_equal(again, hang | np.isin(np.arange(line.n_supports), j[:2]))
+    now, clipped = track.line_with(rest["gap"], again)
+    g = np.asarray(now.gaps)
+    assert clipped == 0 and np.all((g > 0) == again) and np.all(g[again & ~hang] == VOID_MIN)
+    np.testing.assert_array_equal(g[hang], rest["gap"][hang])

@@ -70,7 +70,9 @@ MAX_FORCE_CHANGE, MIN_BOUND, SAFETY, JUMP = 0.1, 1.0 / 64, 0.8, 0.7
 #: what is flagged in every result (docs/model.md, "Settlement")
 FLAGGED = (
     "one simulated car stands for its train (the train's axles count the cycles, each at the "
-    "car's envelope); supports in contact at rest are bonded in the dynamics; settlement lowers "
+    "car's envelope); supports in contact at rest are bonded in the dynamics (those that have "
+    "hung stay unilateral, without their preload, until they carry half their share of the "
+    "weight again); settlement lowers "
     "the uppermost support spring's surface; the settled profile is fed relative to its mean where "
     "the train starts; the laws' defaults are not verified (railbook.design.settlement)"
 )
@@ -477,11 +479,12 @@ def settle(
     per_day = np.array([t.cycles_per_day for t in trafs])
     n = base.n_supports
 
-    def dynamics(rest, day):
-        return rows[0]["dynamic"] if (rows and not feedback) else dyn.peaks(rest, day)
+    def dynamics(rest, voided, day):
+        return rows[0]["dynamic"] if (rows and not feedback) else dyn.peaks(rest, voided, day)
 
-    def row(day, s, states, cycles, rest):
-        dyn = dynamics(rest, day)
+    def row(day, s, states, cycles, rest, before=None):
+        voided = track.voided(rest, before)
+        dyn = dynamics(rest, voided, day)
         static = rows[0]["static"] if (rows and not feedback) else rest["force"]
         return {
             "day": np.float64(day),
@@ -494,7 +497,8 @@ def settle(
             "gap": rest["gap"],
             "rail": rest["rail"] - track.reference["rail"],
             "closed": rest["closed"],
-            "clipped": np.int64(track.line_with(rest["gap"])[1]),
+            "voided": voided,
+            "clipped": np.int64(track.line_with(rest["gap"], voided)[1]),
             "bound": np.float64(bound),
             "rejected": np.int64(0),
         }
@@ -530,7 +534,8 @@ def settle(
             dt, ds, states, predicted = step(groups, last, per_day, days - last["day"], b, n, guess, J)
             day = days if dt >= days - last["day"] else last["day"] + dt
             s = last["settlement"] + ds
-            new = row(day, s, states, last["cycles"] + per_day * dt, track.rest(s, last["closed"]))
+            rest = track.rest(s, last["closed"])
+            new = row(day, s, states, last["cycles"] + per_day * dt, rest, last["voided"])
             change = force_change(predicted, new["peak"], checked)
             # the change grows about in proportion to the step: the next bound aims at
             # SAFETY x force_tol, growing at most 2 times, shrinking at least 2 times on a rejection
@@ -591,12 +596,13 @@ class _Dynamics:
         inside = (x > FREE_RAIL + span + RAMP_LENGTH) & (x < self.line.length - FREE_RAIL - span)
         return inside if inside.any() else np.ones(len(x), bool)
 
-    def peaks(self, rest, day=0.0) -> np.ndarray:
-        """(n_traffic, n_supports) [N] the envelope of the simulated car's support forces (on
+    def peaks(self, rest, voided=None, day=0.0) -> np.ndarray:
+        """(n_traffic, n_supports) [N] the envelope of the simulated car's support forces, the
+        supports ``voided`` unilateral (SettledTrack.voided; default: those that hang) (on
         ``day`` [day], for the messages)."""
         from ..passage import simulate
 
-        now, _ = self.track.line_with(rest["gap"])
+        now, _ = self.track.line_with(rest["gap"], voided)
         out = np.zeros((len(self.trafs), self.line.n_supports))
         for i, (t, r) in enumerate(zip(self.trafs, self.randoms)):
             change = self.track.rail_at(rest["u"], r["x"].values) - self.ref_rail[i]

@@ -38,6 +38,12 @@ from ..track import assemble
 GAP_TOL = 1e-6
 #: most active-set iterations of one rest state
 REST_ITERATIONS = 500
+#: a support that has hung stays unilateral in the dynamics until its rest force is back to
+#: this fraction of its share of the unsettled track's weight (:meth:`SettledTrack.voided`)
+REBOND = 0.5
+#: the void [m] of a support unilateral in the dynamics that rests on its support (closed
+#: under any wheel at once; a void needs a gap > 0, railbook.line.Line.with_gaps)
+VOID_MIN = 1e-9
 
 
 class SettledTrack:
@@ -66,6 +72,7 @@ class SettledTrack:
         self.offset = line.gap()  # the line's own voids: its surfaces' levels before any traffic
         self._factor = (None, None)
         self.reference = self.rest(np.zeros(n))
+        self.share = self.rest(-self.offset)["force"]  # [N] of the unsettled track, no void
 
     def _solve(self, closed, level):
         import scipy.sparse as sp
@@ -179,10 +186,29 @@ class SettledTrack:
         e, Nw = self.tm.interpolation(np.clip(np.asarray(x, float), 0.0, self.line.length))
         return np.einsum("nk,nk->n", Nw, u[self.tm.elem_dofs[e]])
 
-    def line_with(self, gap):
-        """The line with the rest gaps as its voids (below GAP_TOL: bonded; above GAP_MAX:
+    def voided(self, rest, before=None) -> np.ndarray:
+        """bool (n_supports,): the supports unilateral in the dynamics of the rest state ``rest``.
+
+        A support with a rest gap of GAP_TOL or more hangs: unilateral. One that was unilateral
+        ``before`` (the step before's) stays so until its rest force is back to REBOND x its
+        share of the unsettled track's weight. Why: railbook's dynamics bond a support in
+        contact at rest (it can pull), which is right while its preload exceeds any tension a
+        passage puts on it and wrong for one that rests on its support with no preload, as a
+        support next to hanging ones does: the slab's first support at a settled junction is
+        held at the edge of lifting off by the rail, and its status flipping on the gap alone
+        (1 um either way) changed the forces of its neighbours by 28 kN from one step to the
+        next, a chatter that held the steps at 1/32 of the bound."""
+        hang = rest["gap"] >= GAP_TOL
+        if before is None:
+            return hang
+        return hang | (np.asarray(before, bool) & (rest["force"] < REBOND * self.share))
+
+    def line_with(self, gap, voided=None):
+        """The line with the supports ``voided`` (default: the gaps of GAP_TOL or more) as its
+        voids, of their rest gaps (VOID_MIN where they rest on their support; above GAP_MAX:
         GAP_MAX, a support no wheel reaches), and how many were cut to GAP_MAX."""
-        g = np.where(gap < GAP_TOL, 0.0, np.minimum(gap, GAP_MAX))
+        voided = gap >= GAP_TOL if voided is None else np.asarray(voided, bool)
+        g = np.where(voided, np.clip(gap, VOID_MIN, GAP_MAX), 0.0)
         return self.line.with_gaps(g), int(np.sum(gap > GAP_MAX))
 
 
