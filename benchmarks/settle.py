@@ -1,11 +1,13 @@
 """Settlement in a closed loop: 100 trains a day (hs17t, 8 cars, 300 km/h, D1) on a 200 m
 ballast -> Rheda 2000 transition (railbook.settle, Varandas et al. on the ballast, Li & Selig
-under the slab), with its default steps (or --no-force-control: bounded by the largest
-settlement increment alone); a fresh process, warm numba cache. The figure is the issue's
-(10 years, --days 3650); --days measures a shorter run (printed with its seconds per day, not
-recorded).
+under the slab), with its default steps (linearly implicit, 0.5 mm bound, 10 % force control;
+or --no-force-control: bounded by the largest settlement increment alone); a fresh process,
+warm numba cache. The figure is the issue's (10 years, --days 3650); --days measures a shorter
+run (printed with its seconds per day, not recorded).
 Where $RAILBOOK_BEFORE holds a tree with railbook.settle, the same run there too, in the
-same benchmark run (labelled $RAILBOOK_BEFORE_LABEL, e.g. its commit).
+same benchmark run (labelled $RAILBOOK_BEFORE_LABEL, e.g. its commit); each run says which
+railbook it imported. A tree whose defaults take far longer (0.3.0 before its implicit step:
+24 days in 91 s) is better compared with --days.
 
 Run: python benchmarks/settle.py [--days D] [--no-force-control]
 """
@@ -14,6 +16,7 @@ import argparse
 import os
 import subprocess
 import sys
+import tempfile
 from pathlib import Path
 
 from _common import BEFORE, report
@@ -31,7 +34,8 @@ rb.simulate(model="car", profile="smooth")  # numba's cache loaded before the cl
 t0 = time.perf_counter()
 ds = rb.settle(line, traffic, law, {days!r}, progress=False{extra})
 seconds = time.perf_counter() - t0
-print(ds.attrs["steps"], ds.attrs["rejected_steps"], float(ds["settlement"].isel(day=-1).max()), seconds)
+largest = float(ds["settlement"].isel(day=-1).max())
+print(rb.__file__, ds.attrs["steps"], ds.attrs["rejected_steps"], largest, seconds)
 """
 
 
@@ -39,10 +43,16 @@ def measure(tree: Path, days: float, force_control: bool):
     """(steps, rejected steps, largest settlement [m], seconds) of the run on ``tree``."""
     code = CODE.format(days=days, extra="" if force_control else ", max_force_change=None")
     env = {**os.environ, "PYTHONPATH": str(tree)}
-    out = subprocess.run([sys.executable, "-c", code], env=env, capture_output=True, text=True, check=False)
+    # run from a folder of its own: from a checkout's root, "-c" would import that checkout's
+    # railbook before PYTHONPATH's
+    with tempfile.TemporaryDirectory() as tmp:
+        out = subprocess.run(
+            [sys.executable, "-c", code], cwd=tmp, env=env, capture_output=True, text=True, check=False
+        )
     if out.returncode:
         raise RuntimeError(f"the run on {tree} failed: {out.stderr.strip().splitlines()[-1:]}")
     steps, rejected, largest, seconds = out.stdout.split()[-4:]
+    print(f"  ({tree}: railbook from {out.stdout.split()[-5]})", flush=True)
     return int(steps), int(rejected), float(largest), float(seconds)
 
 

@@ -336,3 +336,19 @@ def test_a_support_that_has_hung_stays_unilateral_until_it_carries_again():
     g = np.asarray(now.gaps)
     assert clipped == 0 and np.all((g > 0) == again) and np.all(g[again & ~hang] == VOID_MIN)
     np.testing.assert_array_equal(g[hang], rest["gap"][hang])
+
+
+def test_force_control_is_relative_to_each_sleepers_force():
+    # a departure of 30 kN is 10 % at an impact of 300 kN; at a sleeper below the mean peak
+    # (81 kN here) it is measured against the mean (30/81 at 50 kN, 2/81 at 5 kN); sleepers no
+    # wheel reaches, and those outside `where`, are left out
+    from railbook.design.settle_step import force_change
+
+    pred = np.array([[50e3, 300e3, 50e3, 5e3, 0.0, 50e3]])
+    where = np.array([True, True, True, True, True, False])
+    mean = pred[0, where].mean()  # 81 kN
+    assert force_change(pred, pred + [[0, 30e3, 0, 0, 0, 0]], where) == pytest.approx(0.1)
+    assert force_change(pred, pred + [[0, 0, 30e3, 0, 0, 0]], where) == pytest.approx(30e3 / mean)
+    assert force_change(pred, pred + [[0, 0, 0, 2e3, 0, 0]], where) == pytest.approx(2e3 / mean)
+    assert force_change(pred, pred + [[0, 0, 0, 0, 20e3, 0]], where) == 0.0  # unreached before
+    assert force_change(pred, pred + [[0, 0, 0, 0, 0, 40e3]], where) == 0.0  # not checked

@@ -428,12 +428,12 @@ def settle(
     days : float  [day]  > 0
     feedback : bool  the closed loop (True) or the forces of the initial line throughout (False)
     max_increment : float  [m]  > 0, the largest settlement increment of a step over the sleepers
-    max_force_change : float or None  [-]  > 0, the largest departure of a traffic type's peak
-        support forces after a step (where every wheel passes) from those the step predicted
-        (explicit: its start's), relative to its mean peak force; a step that departs more is
-        retried shorter, unless halving it no longer helps (a void opening under a bonded
-        sleeper: a jump any step makes). None (or ``feedback=False``): only ``max_increment``
-        bounds the step
+    max_force_change : float or None  [-]  > 0, the largest departure of the peak support
+        forces after a step (where every wheel passes) from those the step predicted (explicit:
+        its start's), relative to the force predicted (or the mean peak, where larger); a step
+        that departs more is retried shorter, unless halving it no longer helps (a void opening
+        under a bonded sleeper: a jump any step makes). None (or ``feedback=False``): only
+        ``max_increment`` bounds the step
     max_steps : int  most steps (a run that would need more is stopped with a RuntimeError)
     elements_per_bay : int, optional  of the dynamics and the rest state (default ELEMENTS_PER_BAY)
     cache : str or Path, optional  folder keeping every finished step (resume)

@@ -182,14 +182,17 @@ def step(groups, row, per_day, remaining, bound, n, guess=None, J=None):
 
 
 def force_change(predicted, new, where) -> float:
-    """The largest departure of a traffic type's peak support forces ``new`` from those the
-    step ``predicted`` (the explicit step's: its start's) over the sleepers ``where``, relative
-    to that type's mean predicted peak there, leaving out the sleepers that no wheel reaches
-    before or after (a peak below UNREACHED x that mean): a hanging sleeper whose void is about
-    as deep as the rail's deflection under a wheel is reached or not, a threshold no shorter
-    step resolves (its force jumps between 0 and some 20-30 kN), and its settlement stops while
-    no wheel reaches it."""
+    """The largest departure of the peak support forces ``new`` from those the step
+    ``predicted`` (the explicit step's: its start's) over the sleepers ``where``, relative to
+    the force predicted at the sleeper, or to the traffic type's mean predicted peak there
+    where that is larger: every law's settlement grows as a power of the force, so that a
+    relative error of the force is what makes a relative error of the settlement (an impact of
+    300 kN next to a mean of 50 kN is held to the same 10 % as the mean). Left out are the
+    sleepers that no wheel reaches before or after (a peak below UNREACHED x that mean): a
+    hanging sleeper whose void is about as deep as the rail's deflection under a wheel is
+    reached or not, a threshold no shorter step resolves (its force jumps between 0 and some
+    20-30 kN), and its settlement stops while no wheel reaches it."""
     mean = np.mean(predicted[:, where], axis=1, keepdims=True)
     reached = (predicted >= UNREACHED * mean) & (new >= UNREACHED * mean)
-    change = np.where(reached, np.abs(new - predicted), 0.0)[:, where]
-    return float(np.max(np.max(change, axis=1) / mean[:, 0]))
+    change = np.where(reached, np.abs(new - predicted), 0.0) / np.maximum(predicted, mean)
+    return float(np.max(change[:, where]))
