@@ -235,6 +235,8 @@ def test_result_layout_and_two_traffic_types(transition):
         (lambda: rb.settle("ballast", bogie(), LAW, 1, max_increment=0), "max_increment = 0"),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, feedback="yes"), "feedback"),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, progress="bar"), "progress"),
+        (lambda: rb.settle("ballast", bogie(), LAW, 1, scheme="rk4"), "scheme = 'rk4'.*implicit, explicit"),
+        (lambda: rb.settle("ballast", bogie(), LAW, 1, feedback=False, scheme=None), "scheme = None"),
         (lambda: rb.settle(42, bogie(), LAW, 1), "line = 42 is not allowed"),
         (lambda: rb.settle("ballast", [], LAW, 1), "traffic"),
         (lambda: rb.settle("ballast", "hs17t", LAW, 1), "traffic = 'hs17t'"),

@@ -471,7 +471,9 @@ def settle(
     epb = ELEMENTS_PER_BAY if elements_per_bay is None else check_elements_per_bay(elements_per_bay)
     if progress is not None and not callable(progress) and not isinstance(progress, (bool, np.bool_)):
         checks.refuse("progress", progress, "True, False, None or a callable(day, days, step)")
-    scheme = checks.choice("scheme", scheme, SCHEMES) if feedback else "explicit"
+    scheme = checks.choice("scheme", scheme, SCHEMES)
+    if not feedback:  # the one-way method's forces never change: nothing to predict
+        scheme = "explicit"
     dyn = _Dynamics(base, trafs, epb)  # every passage built and checked
     key = _key(base, trafs, groups, days, feedback, bound, force_tol, epb, scheme)
     store = _Steps(cache, key)
