@@ -223,10 +223,12 @@ def test_no_paper_values_for_another_pad_stiffness(ex):
 
 
 def test_second_sweep_comes_from_the_cache(ex):
+    ex.sweep()  # the first here if the tests before it were not run (pytest -k)
     ex.sweep()
     assert "8/8 cases (8 from the cache)" in ex.progress_text.value
     assert ex.progress.value == ex.progress.max == 8
-    assert len(list(ex.cache_dir.glob("*.json"))) == 16  # 8 cases at the track's k_p, 8 at 60 kN/mm
+    # 8 cases at the track's k_p, and 8 at 60 kN/mm where the test before it ran
+    assert len(list(ex.cache_dir.glob("*.json"))) in (8, 16)
 
 
 def test_sweep_in_a_thread_can_be_stopped(tmp_path):
