@@ -124,9 +124,9 @@ VehicleSystem = namedtuple(
 )
 #: contact law (0 linear, 1 Hertz) and per wheel k_H [N/m] and C_H [N/m^1.5]
 ContactLaw = namedtuple("ContactLaw", ["law", "kh", "ch"])
-#: per step and wheel: loaded element, its deflection shape functions at the contact point,
+#: per wheel and step: loaded element, its deflection shape functions at the contact point,
 #: its local flexibility [m/N] (all shared by the lanes) and per lane the irregularity under
-#: the wheel (rail and wheel defects) [m], shape (step, wheel, lane); per step, the first and
+#: the wheel (rail and wheel defects) [m], shape (wheel, step, lane); per step, the first and
 #: last + 1 pad (of the passage's, not a window's) within ENVELOPE_REACH of a wheel: only
 #: their envelopes can grow
 Excitation = namedtuple("Excitation", ["elem", "Nw", "alpha", "r", "pad_lo", "pad_hi"])
@@ -150,9 +150,7 @@ Chunk = namedtuple("Chunk", ["s0", "s1", "elem_offset", "pad_offset", "monitored
 #: per lane: contact force, primary force (lane, wheel, step) [N], monitored pad forces
 #: (lane, pad, step) [N], centre rail deflection (lane, step) [m], wheel displacement (lane,
 #: wheel, step) [m]; and along the track, the largest force of every pad and of every support
-#: and the largest rail deflection at every pad over the passage (lane, pad) [N, N, m]. The
-#: time histories are views of step-major arrays (step, lane, ...), which the loop writes
-#: (:func:`step_major`): a step writes one contiguous row of each, whatever the passage's length
+#: and the largest rail deflection at every pad over the passage (lane, pad) [N, N, m]
 Outputs = namedtuple(
     "Outputs",
     [
@@ -226,12 +224,12 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                 r[Crow[p], lane] += cc * (U[j, lane] - Up[j, lane])
         sp1 = max(s - 2, 0)  # f[-1] = f[0]: the static start
         for w in range(nw):
-            e0 = elem[s - 1, w] - eo
-            e1 = elem[sp1, w] - eo
+            e0 = elem[w, s - 1] - eo
+            e1 = elem[w, sp1] - eo
             for k in range(4):
                 for lane in range(L):
-                    r[elem_dofs[e0, k], lane] -= 2.0 * Nw[s - 1, w, k] * F[w, lane]
-                    r[elem_dofs[e1, k], lane] -= Nw[sp1, w, k] * F_prev[w, lane]
+                    r[elem_dofs[e0, k], lane] -= 2.0 * Nw[w, s - 1, k] * F[w, lane]
+                    r[elem_dofs[e1, k], lane] -= Nw[w, sp1, k] * F_prev[w, lane]
         if len(vtag):
             for q in range(nu):  # a void's force pushes its top up and its bottom down
                 top, bot = trk.sup_top[trk.void[q]], trk.sup_bot[trk.void[q]]
@@ -267,33 +265,33 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
         # influence of a unit contact force at each wheel: K_eff^-1 N from the
         # precomputed (truncated, exact to round-off) element columns (shared by the lanes)
         for w in range(nw):
-            e = elem[s, w] - eo
+            e = elem[w, s] - eo
             for i in range(ylo[w], ylo[w] + W):
                 Y[w, i] = 0.0
             ylo[w] = lo[e]
             for i in range(W):
                 Y[w, lo[e] + i] = (
-                    Nw[s, w, 0] * cols[e, 0, i]
-                    + Nw[s, w, 1] * cols[e, 1, i]
-                    + Nw[s, w, 2] * cols[e, 2, i]
-                    + Nw[s, w, 3] * cols[e, 3, i]
+                    Nw[w, s, 0] * cols[e, 0, i]
+                    + Nw[w, s, 1] * cols[e, 1, i]
+                    + Nw[w, s, 2] * cols[e, 2, i]
+                    + Nw[w, s, 3] * cols[e, 3, i]
                 )
         # the coupling of the unknowns: wheels, then voids (shared by the lanes)
         for i in range(nw):
-            e = elem[s, i] - eo
+            e = elem[i, s] - eo
             for j in range(nw):
                 g = 0.0
                 for k in range(4):
-                    g += Nw[s, i, k] * Y[j, elem_dofs[e, k]]
+                    g += Nw[i, s, k] * Y[j, elem_dofs[e, k]]
                 cm[i, j] = Hv[wheel_dofs[i], wheel_dofs[j]] + g
-            cm[i, i] += alpha[s, i]
+            cm[i, i] += alpha[i, s]
             if len(vtag):
                 for q in range(nu):  # a void's force lifts the rail: -N . G_q
                     g = 0.0
                     for k in range(4):
                         dof = elem_dofs[e, k] - trk.ulo[q]
                         if 0 <= dof < WU:
-                            g += Nw[s, i, k] * trk.ucols[q, dof]
+                            g += Nw[i, s, k] * trk.ucols[q, dof]
                     cm[i, nw + q] = -g
                     cm[nw + q, i] = -g
         if len(vtag):
@@ -310,11 +308,11 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
         # free compressions and the forces, lane by lane
         for lane in range(L):
             for i in range(nw):
-                e = elem[s, i] - eo
+                e = elem[i, s] - eo
                 wr = 0.0
                 for k in range(4):
-                    wr += Nw[s, i, k] * Un[P + elem_dofs[e, k], lane]
-                d1[i] = zfree[wheel_dofs[i], lane] - wr - rw[s, i, lane]
+                    wr += Nw[i, s, k] * Un[P + elem_dofs[e, k], lane]
+                d1[i] = zfree[wheel_dofs[i], lane] - wr - rw[i, s, lane]
                 f1[i] = F[i, lane]
             if len(vtag):
                 for q in range(nu):
@@ -367,19 +365,19 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
         # the loop faster)
         for lane in range(L):
             for w in range(nw):
-                out.contact_force[s, lane, w] = F[w, lane]
-                out.wheel_displacement[s, lane, w] = z[wheel_dofs[w], lane]
+                out.contact_force[lane, w, s] = F[w, lane]
+                out.wheel_displacement[lane, w, s] = z[wheel_dofs[w], lane]
                 if veh.has_primary[w]:
                     top = 0.0
                     top_d = 0.0
                     for j in range(nv):
                         top += veh.primary_top[w, j] * z[j, lane]
                         top_d += veh.primary_top[w, j] * zd[j, lane]
-                    out.primary_force[s, lane, w] = veh.k1[w] * (top - z[wheel_dofs[w], lane]) + veh.c1[w] * (
+                    out.primary_force[lane, w, s] = veh.k1[w] * (top - z[wheel_dofs[w], lane]) + veh.c1[w] * (
                         top_d - zd[wheel_dofs[w], lane]
                     )
                 else:
-                    out.primary_force[s, lane, w] = veh.static_primary[w]
+                    out.primary_force[lane, w, s] = veh.static_primary[w]
             po = ch.pad_offset
             penv = out.pad_force_envelope[lane]
             denv = out.rail_deflection_envelope[lane]
@@ -405,9 +403,9 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                 if p >= 0:
                     pr, ps = pad_rail[p], pad_support[p]
                     du = U[P + pr, lane] - U[P + ps, lane]
-                    out.pad_force[s, lane, m] = kp[p] * du + cp[p] * (v[vrow[pr], lane] - v[vrow[ps], lane])
+                    out.pad_force[lane, m, s] = kp[p] * du + cp[p] * (v[vrow[pr], lane] - v[vrow[ps], lane])
             if ch.centre >= 0:
-                out.rail_deflection[s, lane] = U[P + ch.centre, lane]
+                out.rail_deflection[lane, s] = U[P + ch.centre, lane]
     return U, Up  # the buffers now holding the last two displacements
 
 
@@ -625,55 +623,34 @@ def work_arrays(n: int, nv: int, nw: int, nu: int, lanes: int) -> Work:
 
 
 def outputs(lanes: int, nw: int, ns1: int, n_monitored: int, n_pads: int) -> Outputs:
-    """Output arrays of a passage of ``ns1`` steps (column 0: the static start); the time
-    histories (lane, ..., step) are views of step-major arrays (:func:`step_major`)."""
+    """Output arrays of a passage of ``ns1`` steps (column 0: the static start)."""
     return Outputs(
-        np.zeros((ns1, lanes, nw)).transpose(1, 2, 0),
-        np.zeros((ns1, lanes, nw)).transpose(1, 2, 0),
-        np.zeros((ns1, lanes, n_monitored)).transpose(1, 2, 0),
-        np.zeros((ns1, lanes)).T,
-        np.zeros((ns1, lanes, nw)).transpose(1, 2, 0),
+        np.zeros((lanes, nw, ns1)),
+        np.zeros((lanes, nw, ns1)),
+        np.zeros((lanes, n_monitored, ns1)),
+        np.zeros((lanes, ns1)),
+        np.zeros((lanes, nw, ns1)),
         np.full((lanes, n_pads), -np.inf),
         np.full((lanes, n_pads), -np.inf),
         np.full((lanes, n_pads), -np.inf),
     )
-
-
-def step_major(out: Outputs) -> Outputs:
-    """The Outputs the loop writes: the time histories (step, lane, ...), contiguous (the
-    arrays :func:`outputs` made)."""
-    series = [a.transpose(2, 0, 1) for a in (out.contact_force, out.primary_force, out.pad_force)]
-    loop = out._replace(
-        contact_force=series[0],
-        primary_force=series[1],
-        pad_force=series[2],
-        rail_deflection=out.rail_deflection.T,
-        wheel_displacement=out.wheel_displacement.transpose(2, 0, 1),
-    )
-    if not all(a.flags.c_contiguous for a in loop[:5]):  # pragma: no cover - outputs() made them
-        raise ValueError("the outputs' time histories are not the step-major arrays of outputs()")
-    return loop
 
 
 def excitation(elem, Nw, alpha, r, xw, x_pads, envelope_from: int = 0) -> Excitation:
-    """The Excitation of a passage from (wheel, step, ...) arrays: contiguous and step-major
-    (step, wheel, ...), ``r`` with a lanes dimension (step, wheel, lane); the pads within
-    ENVELOPE_REACH of the wheels at ``xw`` [m] (pads at ``x_pads``), none before step
-    ``envelope_from`` (a run-in: its envelopes are not kept)."""
+    """The Excitation of a passage, contiguous, ``r`` with a lanes dimension (wheel, step,
+    lane); the pads within ENVELOPE_REACH of the wheels at ``xw`` [m] (pads at ``x_pads``),
+    none before step ``envelope_from`` (a run-in: its envelopes are not kept)."""
     r = np.asarray(r, float)
     if r.ndim == 2:
         r = r[:, :, None]
     lo = np.searchsorted(x_pads, np.min(xw, axis=0) - ENVELOPE_REACH, side="left")
     hi = np.searchsorted(x_pads, np.max(xw, axis=0) + ENVELOPE_REACH, side="right")
     hi[:envelope_from] = lo[:envelope_from]
-    # step-major (step, wheel, ...): a step reads one contiguous row of each, whatever the
-    # passage's length (wheel-major rows are a passage apart: on a 1 km route the loop ran 11 %
-    # slower per metre than on 200 m)
     return Excitation(
-        np.ascontiguousarray(np.asarray(elem).T, np.int64),
-        np.ascontiguousarray(np.asarray(Nw, float).transpose(1, 0, 2)),
-        np.ascontiguousarray(np.asarray(alpha, float).T),
-        np.ascontiguousarray(r.transpose(1, 0, 2)),
+        np.ascontiguousarray(elem, np.int64),
+        np.ascontiguousarray(Nw, float),
+        np.ascontiguousarray(alpha, float),
+        np.ascontiguousarray(r),
         lo.astype(np.int64),
         hi.astype(np.int64),
     )
@@ -684,6 +661,5 @@ def run_chunk(trk, veh, con, exc, st, wk, out, chunk, dt) -> State:
     lanes = st.u.shape[1]
     ltag = (0,) if lanes == 1 else ()  # one lane: a constant of the compiled loop
     vtag = (0,) if len(trk.void) else ()  # voids: their code compiled only for tracks that have them
-    loop = step_major(out)
-    U, Up = _step_loop(trk, veh, con, exc, st, wk, loop, chunk, float(dt), newmark_constants(dt), ltag, vtag)
+    U, Up = _step_loop(trk, veh, con, exc, st, wk, out, chunk, float(dt), newmark_constants(dt), ltag, vtag)
     return st._replace(u=U, u_prev=Up)

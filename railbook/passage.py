@@ -324,7 +324,9 @@ def run_arrays(
     alpha = tm.local_flexibility(xw) if element_correction else np.zeros(xw.shape)
     exc = integration.excitation(*tm.interpolation(xw), alpha, rw, xw, tm.x_sleepers, envelope_from)
     lanes = exc.r.shape[2]
-    u0, z0, F0, P0 = integration.static_start(tm, vm, exc.elem[0], exc.Nw[0], exc.alpha[0], exc.r[0], law)
+    u0, z0, F0, P0 = integration.static_start(
+        tm, vm, exc.elem[:, 0], exc.Nw[:, 0], exc.alpha[:, 0], exc.r[:, 0], law
+    )
     pads = monitored_pads(tm.track, tm.x_sleepers)
     ts = integration.track_system(tm, dt, all_velocities=return_state)
     vs = integration.vehicle_system(vm, dt)

@@ -225,8 +225,10 @@ def run(case, vm, xw, rw, law: int, margin: float):
         tm, ts = models[key]
         d0 = int(starts[i0])
         if st is None:  # the static start, on the first window
-            loc = exc.elem[0] - i0
-            u0, z0, F0, P0 = integration.static_start(tm, vm, loc, exc.Nw[0], exc.alpha[0], exc.r[0], law)
+            loc = exc.elem[:, 0] - i0
+            u0, z0, F0, P0 = integration.static_start(
+                tm, vm, loc, exc.Nw[:, 0], exc.alpha[:, 0], exc.r[:, 0], law
+            )
             st = integration.initial_state(u0, z0, F0, P0, lanes, len(ts.vdof))
             _record_start(out, tm, u0, F0, P0, z0, vm, pads - k0, centre_dof - d0, k0)
         else:
