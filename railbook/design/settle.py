@@ -53,7 +53,7 @@ from ..parameter_files import list_tracks
 from ..parameters import Track, Vehicle, as_dict
 from . import settlement as _laws
 from .settle_step import SCHEMES, Sensitivity, force_change, step
-from .settled_track import SettledTrack, fed_profile, random_profile
+from .settled_track import SettledTrack, clipped, fed_profile, random_profile
 
 __all__ = ["Traffic", "peak_support_forces", "settle", "traffic"]
 
@@ -500,7 +500,7 @@ def settle(
             "rail": rest["rail"] - track.reference["rail"],
             "closed": rest["closed"],
             "voided": voided,
-            "clipped": np.int64(track.line_with(rest["gap"], voided)[1]),
+            "clipped": np.int64(clipped(rest["gap"])),
             "bound": np.float64(bound),
             "rejected": np.int64(0),
         }

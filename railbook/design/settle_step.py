@@ -59,33 +59,30 @@ class Sensitivity:
     def __init__(self, J, rel_tol=1e-6):
         n = J.shape[0]
         scale = float(np.max(np.abs(np.diag(J))))
-        far = np.abs(J) > rel_tol * scale
-        i, j = np.nonzero(far)
-        self.m = int(np.max(np.abs(i - j))) if len(i) else 0
-        self.n = n
-        m = self.m
-        # band storage of scipy.linalg.solve_banded: ab[m + i - j, j] = J[i, j]
+        i, j = np.nonzero(np.abs(J) > rel_tol * scale)
+        m = int(np.max(np.abs(i - j))) if len(i) else 0
+        self.m, self.n = m, n
+        # each diagonal d: the columns j with row i = j + d inside, in band storage of
+        # scipy.linalg.solve_banded (ab[m + i - j, j] = J[i, j])
+        self._diagonals = [(d, np.arange(max(0, -d), min(n, n - d))) for d in range(-m, m + 1)]
         self.band = np.zeros((2 * m + 1, n))
-        for d in range(-m, m + 1):
-            idx = np.arange(max(0, -d), min(n, n - d))  # columns j with i = j + d inside
+        for d, idx in self._diagonals:
             self.band[m + d, idx] = J[idx + d, idx]
 
     def apply(self, x) -> np.ndarray:
         """J x [N] for x [m] (n,)."""
-        m, n, out = self.m, self.n, np.zeros(self.n)
-        for d in range(-m, m + 1):
-            idx = np.arange(max(0, -d), min(n, n - d))
-            out[idx + d] += self.band[m + d, idx] * x[idx]
+        out = np.zeros(self.n)
+        for d, idx in self._diagonals:
+            out[idx + d] += self.band[self.m + d, idx] * x[idx]
         return out
 
     def solve(self, D, r) -> np.ndarray:
         """(I - diag(D) J)^-1 r."""
         import scipy.linalg
 
-        m, n = self.m, self.n
+        m = self.m
         ab = np.zeros_like(self.band)
-        for d in range(-m, m + 1):
-            idx = np.arange(max(0, -d), min(n, n - d))
+        for d, idx in self._diagonals:
             ab[m + d, idx] = -D[idx + d] * self.band[m + d, idx]
         ab[m] += 1.0
         return scipy.linalg.solve_banded((m, m), ab, r, check_finite=False)
@@ -108,7 +105,7 @@ def increments(groups, row, forces, cycles, n):
 
 def _implicit(groups, row, forces, cycles, n, J: Sensitivity, bound: float):
     """(ds, states, forces predicted at the step's end) of ds = Delta(F + J ds)."""
-    g0, states = increments(groups, row, forces, cycles, n)
+    g0, _ = increments(groups, row, forces, cycles, n)
     mean = float(np.mean(forces))
     eps = DERIVATIVE_SHIFT * mean if mean > 0 else 1.0
     reached = np.min(forces, axis=0) >= UNREACHED * mean

@@ -74,7 +74,9 @@ class SettledTrack:
         self.reference = self.rest(np.zeros(n))
         self.share = self.rest(-self.offset)["force"]  # [N] of the unsettled track, no void
 
-    def _solve(self, closed, level):
+    def _factorised(self, closed):
+        """The banded Cholesky factor of the track on the supports ``closed`` (bool) as springs,
+        kept for the last set asked for."""
         import scipy.sparse as sp
 
         from .. import banded
@@ -97,12 +99,18 @@ class SettledTrack:
                     "and sleepers hanging free): the settlement is out of the range this model is for"
                 ) from None
             self._factor = (key, L)
+        return self._factor[1]
+
+    def _solve(self, closed, level):
+        from .. import banded
+
+        L = self._factorised(closed)
         rhs = self.load.copy()
         q = np.flatnonzero(closed)
         np.add.at(rhs, self.top[q], self.k[q] * level[q])
         has = q[self.bot[q] >= 0]
         np.add.at(rhs, self.bot[has], -self.k[has] * level[has])
-        return banded.solve(self._factor[1], rhs)
+        return banded.solve(L, rhs)
 
     def compression(self, u) -> np.ndarray:
         """[m] the compression of every support's spring (top minus bottom, positive down)."""
@@ -157,18 +165,11 @@ class SettledTrack:
         loads). With ``C = B K^-1 B^T`` the compressions' flexibility (``B`` top minus bottom
         DOF), ``J = diag(k) (C diag(k) - I)``; a uniform lowering moves the track down without
         a force, ``J 1 = 0`` (to rounding; tested)."""
-        import scipy.sparse as sp
-
         from .. import banded
 
         top, bot, k = self.top, self.bot, self.k
         n, has = len(k), bot >= 0
-        rows = np.concatenate([top, bot[has], top[has], bot[has]])
-        cols = np.concatenate([top, bot[has], bot[has], top[has]])
-        vals = np.concatenate([k, k[has], -k[has], -k[has]])
-        L = banded.cholesky(
-            self.tm.K + sp.csr_matrix((vals, (rows, cols)), shape=self.tm.K.shape), self.tm.bandwidth
-        )
+        L = self._factorised(np.ones(n, bool))
         C = np.zeros((n, n))
         for j0 in range(0, n, chunk):  # K^-1 B^T a chunk of columns at a time
             j = np.arange(j0, min(n, j0 + chunk))
@@ -206,10 +207,16 @@ class SettledTrack:
     def line_with(self, gap, voided=None):
         """The line with the supports ``voided`` (default: the gaps of GAP_TOL or more) as its
         voids, of their rest gaps (VOID_MIN where they rest on their support; above GAP_MAX:
-        GAP_MAX, a support no wheel reaches), and how many were cut to GAP_MAX."""
+        GAP_MAX, a support no wheel reaches), and how many were cut to GAP_MAX
+        (:func:`clipped`)."""
         voided = gap >= GAP_TOL if voided is None else np.asarray(voided, bool)
         g = np.where(voided, np.clip(gap, VOID_MIN, GAP_MAX), 0.0)
-        return self.line.with_gaps(g), int(np.sum(gap > GAP_MAX))
+        return self.line.with_gaps(g), clipped(gap)
+
+
+def clipped(gap) -> int:
+    """How many rest gaps [m] are deeper than GAP_MAX (cut to it in the dynamics)."""
+    return int(np.sum(np.asarray(gap) > GAP_MAX))
 
 
 def random_profile(line, band, seed, psd, std=None):
