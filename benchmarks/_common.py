@@ -49,7 +49,9 @@ def _last(name):
     if not RESULTS.exists():
         return None
     with open(RESULTS, newline="") as fh:
-        rows = [r for r in csv.DictReader(fh) if r.get("figure") == name]
+        # this tree's rows (the "before" of a run is not what this tree measured last)
+        mine = (name, "this tree")
+        rows = [r for r in csv.DictReader(fh) if (r.get("figure"), r.get("measured_on")) == mine]
     return rows[-1] if rows else None
 
 
@@ -86,6 +88,9 @@ def report(name, value, before=None, note="", before_label="0.2", **extra):
     line = f"{name:<34s} {value:10.3g} {unit:<2s} target <= {target:<8.3g} {ok}{was}"
     print(f"{line}  [load {load:.1f}]{prev}{note}", flush=True)
     row = {"figure": name, "value": value, "target": target, "unit": unit, "load_average": round(load, 2)}
+    taken = sorted(set(extra) & {*row, "measured_on"})
+    if taken:  # (explorer.py's figure=... once wrote its seconds over the figure's name)
+        raise ValueError(f"report({name!r}): {taken} name the row's own columns; call them otherwise")
     rows = [{**row, "measured_on": "this tree", **extra}]
     if before is not None:
         rows.append({**row, "value": before, "measured_on": before_label})

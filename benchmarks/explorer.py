@@ -83,7 +83,7 @@ def main():
             "speed 300 <-> 310 km/h, repeated (from memory)", _time_updates(ex, ex.speed, (310.0, 300.0))
         )
         ex.close()
-    report("explorer_update", total, passage=round(passage, 4), figure=round(figure, 4))
+    report("explorer_update", total, passage=round(passage, 4), figure_s=round(figure, 4))
 
 
 if __name__ == "__main__":

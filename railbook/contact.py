@@ -113,12 +113,21 @@ def solve_contacts(d, cm, nw, law, kh, ch, ke, b, gap, F):
     if n == nw:
         solve_wheels(d, cm, law, kh, ch, F)
         return
+    # the unknowns carrying a force, in ascending order: a force of zero adds nothing to the
+    # sums (most voids hang free of the rail), so a sweep costs n x (forces carried), not n^2
+    act = np.empty(n, np.int64)
+    m = 0
+    for j in range(n):
+        if F[j] != 0.0:
+            act[m] = j
+            m += 1
     for _ in range(500):
         change = 0.0
         scale = 1e-30
         for i in range(n):
             di = d[i]
-            for j in range(n):
+            for a in range(m):
+                j = act[a]
                 if j != i:
                     di -= cm[i, j] * F[j]
             if i < nw:
@@ -128,6 +137,24 @@ def solve_contacts(d, cm, nw, law, kh, ch, ke, b, gap, F):
                 fi = solve_support(di, cm[i, i], ke[q], b[q], gap[q])
             change = max(change, abs(fi - F[i]))
             scale = max(scale, abs(fi))
+            if (fi != 0.0) != (F[i] != 0.0):
+                m = _toggle(act, m, i)
             F[i] = fi
         if change <= 1e-12 * scale:
             break
+
+
+@njit
+def _toggle(act, m, i):
+    """Insert ``i`` into (or remove it from) the ascending ``act[:m]``; the new count."""
+    k = 0
+    while k < m and act[k] < i:
+        k += 1
+    if k < m and act[k] == i:
+        for a in range(k, m - 1):
+            act[a] = act[a + 1]
+        return m - 1
+    for a in range(m, k, -1):
+        act[a] = act[a - 1]
+    act[k] = i
+    return m + 1

@@ -212,6 +212,17 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
     kp, cp, pad_rail, pad_support = trk.kp, trk.cp, trk.pad_rail, trk.pad_support
     sup_top, sup_bot = trk.sup_top, trk.sup_bot
     sk, sc = trk.env_k, trk.env_c
+    if len(vtag):  # the coupling of the voids among themselves: the same at every step
+        for q in range(nu):
+            top, bot = trk.sup_top[trk.void[q]], trk.sup_bot[trk.void[q]]
+            for q2 in range(nu):
+                g = 0.0
+                it, ib = top - trk.ulo[q2], bot - trk.ulo[q2]
+                if 0 <= it < WU:
+                    g += trk.ucols[q2, it]
+                if bot >= 0 and 0 <= ib < WU:
+                    g -= trk.ucols[q2, ib]
+                cm[nw + q, nw + q2] = g
     for s in range(ch.s0 + 1, ch.s1 + 1):
         # free track: u_free = 2 u - u_prev - K_eff^-1 (4 K u + 4/dt C (u - u_prev) - 2 f[n] - f[n-1])
         for i in range(n):
@@ -294,17 +305,6 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                             g += Nw[i, s, k] * trk.ucols[q, dof]
                     cm[i, nw + q] = -g
                     cm[nw + q, i] = -g
-        if len(vtag):
-            for q in range(nu):
-                top, bot = trk.sup_top[trk.void[q]], trk.sup_bot[trk.void[q]]
-                for q2 in range(nu):
-                    g = 0.0
-                    it, ib = top - trk.ulo[q2], bot - trk.ulo[q2]
-                    if 0 <= it < WU:
-                        g += trk.ucols[q2, it]
-                    if bot >= 0 and 0 <= ib < WU:
-                        g -= trk.ucols[q2, ib]
-                    cm[nw + q, nw + q2] = g
         # free compressions and the forces, lane by lane
         for lane in range(L):
             for i in range(nw):
@@ -341,6 +341,11 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                     Un[P + i, lane] += F[w, lane] * y
         if len(vtag):
             for q in range(nu):
+                carried = False  # a void hanging free in every lane adds nothing
+                for lane in range(L):
+                    carried = carried or Pv[q, lane] != 0.0
+                if not carried:
+                    continue
                 for i in range(WU):
                     y = trk.ucols[q, i]
                     for lane in range(L):
@@ -414,8 +419,20 @@ def track_system(tm, dt: float, all_velocities: bool = False) -> TrackSystem:
     velocity, for energy checks; otherwise those of the pads and supports only).
 
     The factorisation is kept by the track model (TrackModel.step_factors): a sweep over seeds
-    and profiles at one speed factorises once per process.
+    and profiles at one speed factorises once per process. So is the system: the models that
+    share what they keep (railbook.window's, whose voids differ only in depth) share it, each
+    with its own gaps.
     """
+    key = ("system", float(dt), bool(all_velocities))
+    kept = tm._kept.get(key)
+    void = np.flatnonzero(tm.gaps > 0)
+    if kept is None or not np.array_equal(kept.void, void):
+        kept = tm._kept[key] = _track_system(tm, dt, all_velocities)
+    gaps = np.asarray(tm.gaps[void], float)
+    return kept if np.array_equal(kept.void_gap, gaps) else kept._replace(void_gap=gaps)
+
+
+def _track_system(tm, dt: float, all_velocities: bool) -> TrackSystem:
     c = newmark_constants(dt)
     Lf, Lb, cols, lo, _ = tm.step_factors(c[0], c[1])
     bw = Lf.shape[0] - 1

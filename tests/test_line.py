@@ -307,6 +307,67 @@ def test_a_void_loads_its_neighbours_and_converges_with_the_time_step():
     assert change[-1].max() <= change[0].max() + 1e-6  # and by less than the halving before
 
 
+def _dense_pgs(d, cm, nw, kh, ke, b, gap, F):
+    """solve_contacts as it was written before it skipped the unknowns carrying no force: every
+    sweep sums over all of them (the linear contact law)."""
+    from railbook.contact import solve_scalar, solve_support
+
+    n = len(d)
+    for _ in range(500):
+        change, scale = 0.0, 1e-30
+        for i in range(n):
+            di = d[i]
+            for j in range(n):
+                if j != i:
+                    di -= cm[i, j] * F[j]
+            if i < nw:
+                fi = solve_scalar(di, cm[i, i], 0, kh[i], 0.0)
+            else:
+                fi = solve_support(di, cm[i, i], ke[i - nw], b[i - nw], gap[i - nw])
+            change, scale = max(change, abs(fi - F[i])), max(scale, abs(fi))
+            F[i] = fi
+        if change <= 1e-12 * scale:
+            break
+
+
+def test_the_contact_solve_over_wheels_and_voids_is_the_dense_one():
+    """The projected Gauss-Seidel sums only over the unknowns that carry a force (most voids
+    hang free): bit for bit the sweep over all of them, whichever start and however many
+    voids close or open on the way."""
+    from railbook.contact import solve_contacts
+
+    rng = np.random.default_rng(3)
+    for trial in range(200):
+        nw, nu = int(rng.integers(1, 5)), int(rng.integers(1, 30))
+        n = nw + nu
+        a = rng.normal(size=(n, n)) * 1e-9
+        cm = a @ a.T + np.diag(rng.uniform(1e-9, 3e-9, n))  # symmetric positive definite [m/N]
+        d = rng.normal(0.0, 2e-4, n)  # free compressions [m]: some wheels and voids open
+        kh = np.full(nw, 1.46e9)
+        ke, b = rng.uniform(5e7, 2e8, nu), rng.normal(0.0, 1e3, nu)
+        gap = rng.uniform(0.0, 1e-4, nu)
+        start = np.where(rng.random(n) < 0.3, rng.uniform(0.0, 1e5, n), 0.0)  # last step's forces
+        want, got = start.copy(), start.copy()
+        _dense_pgs(d, cm, nw, kh, ke, b, gap, want)
+        solve_contacts(d, cm, nw, 0, kh, np.zeros(nw), ke, b, gap, got)
+        assert np.array_equal(got, want), trial
+
+
+def test_windows_whose_voids_differ_in_depth_share_their_system():
+    """railbook.window's models of one content with other voids' depths: one TrackSystem kept
+    (its matrices, factors and void columns), each with its own gaps."""
+    import dataclasses
+
+    from railbook.track import track_model
+
+    tm = track_model(rb.hanging_sleepers("ballast", x=30.0, gap=1e-3), 2)
+    deeper = dataclasses.replace(tm, gaps=np.where(tm.gaps > 0, 2e-3, 0.0))
+    a, b = integration.track_system(tm, 5e-5), integration.track_system(deeper, 5e-5)
+    assert a.Kr is b.Kr and a.ucols is b.ucols
+    assert a.void_gap.tolist() == [1e-3] and b.void_gap.tolist() == [2e-3]
+    assert integration.track_system(tm, 2.5e-5).Kr is not a.Kr  # another time step: its own
+
+
 # --- random fields and factors ---------------------------------------------------------------
 def test_random_field_is_reproducible_with_its_statistics():
     f = rb.random_field(cov=0.25, correlation_length=20.0, seed=3)

@@ -188,9 +188,11 @@ def record(path, rows: list[dict], **context) -> Path:
         with open(path, newline="") as fh:
             old = list(csv.DictReader(fh))
         fields = list(dict.fromkeys(list(old[0]) + fields)) if old else fields
-    with open(path, "w", newline="") as fh:
+    part = path.with_name(path.name + ".part")  # written whole, then put in place: never half
+    with open(part, "w", newline="") as fh:
         w = csv.DictWriter(fh, fieldnames=fields)
         w.writeheader()
         for r in old + full:
             w.writerow(r)
+    os.replace(part, path)
     return path
