@@ -389,46 +389,82 @@ def harmonic_response(kb, cb, mb, omegas, rhs, j):
 def free_step_lanes(tag, Kr, LfT, LbT, U, rex, x):
     """:func:`free_step` for several right-hand sides at once, the lanes innermost.
 
-    ``len(tag)`` is the bandwidth (a tuple: loops over it unrolled). ``U`` (n + 2 PAD, L)
-    and ``x`` (n + 2 PAD, L) padded with PAD rows of zeros on either side, ``rex`` (n, L):
-    lane l of every array is one independent system (a realisation). Each operation is the
-    one free_step makes, in the same order (a term with a zero of the padding subtracts an
-    exact zero), so every lane's result is bit-identical to free_step's on that lane alone;
-    the loops over the lanes are contiguous, so they vectorise.
+    ``len(tag)`` is the bandwidth (a tuple: the terms below beyond it are compiled out).
+    ``U`` (n + 2 PAD, L) and ``x`` (n + 2 PAD, L) padded with PAD rows of zeros on either
+    side, ``rex`` (n, L): lane l of every array is one independent system (a realisation).
+    Each lane's row is one expression of the operations free_step makes, in the same order
+    (a term with a zero of the padding subtracts an exact zero), so every lane's result is
+    bit-identical to free_step's on that lane alone. The loop over the lanes reads rows of
+    U and x (contiguous) and writes one: it vectorises, and a row's sums stay in registers
+    (the form that sums statement by statement into x made every term a store and a load
+    of the same row: 3.4 against 2.5 [us] a lane on 16 lanes of a 90 m ballast track).
     """
     bw = len(tag)
     n = Kr.shape[0]
     L = U.shape[1]
-    # x[p] is the accumulator of row i: the loops over the lanes are innermost and contiguous
-    # (the bands' loops outside them), so each one is a vector operation on every lane
     for i in range(n):
         p = PAD + i
-        c = Kr[i, bw]
-        xp = x[p]
+        kr, lf, r, xp, uc = Kr[i], LfT[i], rex[i], x[p], U[p]
+        um1, um2, um3, um4 = U[p - 1], U[p - 2], U[p - 3], U[p - 4]
+        um5, um6, um7, um8 = U[p - 5], U[p - 6], U[p - 7], U[p - 8]
+        up1, up2, up3, up4 = U[p + 1], U[p + 2], U[p + 3], U[p + 4]
+        up5, up6, up7, up8 = U[p + 5], U[p + 6], U[p + 7], U[p + 8]
+        xm1, xm2, xm3, xm4 = x[p - 1], x[p - 2], x[p - 3], x[p - 4]
+        xm5, xm6, xm7, xm8 = x[p - 5], x[p - 6], x[p - 7], x[p - 8]
         for lane in range(L):
-            xp[lane] = c * U[p, lane]
-        for k in range(bw, 0, -1):
-            kl, kh = Kr[i, bw - k], Kr[i, bw + k]
-            um, up = U[p - k], U[p + k]
-            for lane in range(L):
-                xp[lane] += kl * um[lane] + kh * up[lane]
-        f0 = LfT[i, 0]
-        ri = rex[i]
-        for lane in range(L):
-            xp[lane] = (4.0 * xp[lane] + ri[lane]) * f0
-        for k in range(bw, 0, -1):
-            lf = LfT[i, k]
-            xm = x[p - k]
-            for lane in range(L):
-                xp[lane] -= lf * xm[lane]
+            a = kr[bw] * uc[lane]
+            if bw >= 8:
+                a += kr[bw - 8] * um8[lane] + kr[bw + 8] * up8[lane]
+            if bw >= 7:
+                a += kr[bw - 7] * um7[lane] + kr[bw + 7] * up7[lane]
+            if bw >= 6:
+                a += kr[bw - 6] * um6[lane] + kr[bw + 6] * up6[lane]
+            if bw >= 5:
+                a += kr[bw - 5] * um5[lane] + kr[bw + 5] * up5[lane]
+            if bw >= 4:
+                a += kr[bw - 4] * um4[lane] + kr[bw + 4] * up4[lane]
+            if bw >= 3:
+                a += kr[bw - 3] * um3[lane] + kr[bw + 3] * up3[lane]
+            if bw >= 2:
+                a += kr[bw - 2] * um2[lane] + kr[bw + 2] * up2[lane]
+            a += kr[bw - 1] * um1[lane] + kr[bw + 1] * up1[lane]
+            v = (4.0 * a + r[lane]) * lf[0]
+            if bw >= 8:
+                v -= lf[8] * xm8[lane]
+            if bw >= 7:
+                v -= lf[7] * xm7[lane]
+            if bw >= 6:
+                v -= lf[6] * xm6[lane]
+            if bw >= 5:
+                v -= lf[5] * xm5[lane]
+            if bw >= 4:
+                v -= lf[4] * xm4[lane]
+            if bw >= 3:
+                v -= lf[3] * xm3[lane]
+            if bw >= 2:
+                v -= lf[2] * xm2[lane]
+            v -= lf[1] * xm1[lane]
+            xp[lane] = v
     for i in range(n - 1, -1, -1):
         p = PAD + i
-        b0 = LbT[i, 0]
-        xp = x[p]
+        lb, xp = LbT[i], x[p]
+        xq1, xq2, xq3, xq4 = x[p + 1], x[p + 2], x[p + 3], x[p + 4]
+        xq5, xq6, xq7, xq8 = x[p + 5], x[p + 6], x[p + 7], x[p + 8]
         for lane in range(L):
-            xp[lane] *= b0
-        for k in range(bw, 0, -1):
-            lb = LbT[i, k]
-            xq = x[p + k]
-            for lane in range(L):
-                xp[lane] -= lb * xq[lane]
+            v = xp[lane] * lb[0]
+            if bw >= 8:
+                v -= lb[8] * xq8[lane]
+            if bw >= 7:
+                v -= lb[7] * xq7[lane]
+            if bw >= 6:
+                v -= lb[6] * xq6[lane]
+            if bw >= 5:
+                v -= lb[5] * xq5[lane]
+            if bw >= 4:
+                v -= lb[4] * xq4[lane]
+            if bw >= 3:
+                v -= lb[3] * xq3[lane]
+            if bw >= 2:
+                v -= lb[2] * xq2[lane]
+            v -= lb[1] * xq1[lane]
+            xp[lane] = v

@@ -83,10 +83,11 @@ def summarise(ds, case: Case) -> dict:
 MAX_LANES = 16
 #: realisations a sweep integrates together as lanes of one loop (railbook.passage.run_lanes,
 #: bit-identical to one at a time): only in full blocks of LANE_BLOCK, the rest one at a time.
-#: The lane loop does not vectorise with this numba; what lanes share is a passage's own work
-#: (its windows' systems, the static start). On the 2-core machine (ballast, D2, 360 km/h):
-#: 5 lanes cost 1.16x (with the run-in, on windows) and 1.30x (the paper's passage, run_in=0)
-#: the same passages one at a time, 16 lanes 0.72x and 1.04x
+#: What lanes share is a passage's own work (its windows' systems, the static start, the
+#: wheels' influence columns); of the step, only the banded solve vectorises over the lanes
+#: (railbook.banded.free_step_lanes), the rest runs lane by lane. On the 2-core machine
+#: (ballast, D2, 360 km/h, with the run-in, on windows), 16 lanes cost 0.70-0.74x the same
+#: passages one at a time (0.86-0.91x before that solve kept a row's sums in registers)
 LANE_BLOCK = 16
 
 

@@ -17,6 +17,8 @@ written, the functions are compiled in every process instead (a few seconds).
 
 from __future__ import annotations
 
+import functools
+import hashlib
 import os
 from pathlib import Path
 
@@ -50,7 +52,8 @@ def cache_dir() -> Path:
 
 
 class UserCacheLocator(_caching._SourceFileBackedLocatorMixin, _caching._CacheLocator):
-    """numba cache locator: railbook's functions cached under :func:`cache_dir`."""
+    """numba cache locator: railbook's functions cached under :func:`cache_dir`, each entry
+    stamped with the sources of every railbook module that compiles (:func:`sources_stamp`)."""
 
     def __init__(self, py_func, py_file):
         self._py_file = py_file
@@ -59,6 +62,39 @@ class UserCacheLocator(_caching._SourceFileBackedLocatorMixin, _caching._CacheLo
 
     def get_cache_path(self):
         return self._cache_path
+
+    def get_source_stamp(self):
+        return sources_stamp()
+
+
+@functools.lru_cache(maxsize=1)
+def _compiled_modules() -> tuple:
+    """railbook's source files that define compiled functions (read once a process)."""
+    root = Path(__file__).resolve().parents[1]
+    files = sorted(root.rglob("*.py"))
+    return tuple(f for f in files if f.name != "jit.py" and "@njit" in f.read_text(encoding="utf-8"))
+
+
+def sources_stamp() -> bytes:
+    """A digest of the sources of every railbook module that defines compiled functions.
+
+    numba stamps a cached function with its own file only, and a compiled function carries the
+    code of those it calls: the time loop in railbook/integration.py holds the banded solves of
+    railbook/banded.py and the contact solves of railbook/contact.py. With the own file as the
+    stamp, a change in a callee's file alone (an edit, a ``git checkout``) left the loop's
+    cached code, with the old callee, in use. Stamped with all of them, any change recompiles.
+    """
+    files = _compiled_modules()
+    return _digest(tuple((str(f), f.stat().st_mtime_ns, f.stat().st_size) for f in files))
+
+
+@functools.lru_cache(maxsize=8)
+def _digest(stats: tuple) -> bytes:
+    h = hashlib.sha256()
+    for path, _, _ in stats:  # the contents: a checkout that rewrites a file unchanged keeps the cache
+        h.update(Path(path).name.encode())
+        h.update(Path(path).read_bytes())
+    return h.digest()
 
 
 class _CacheImpl(_caching.CompileResultCacheImpl):
