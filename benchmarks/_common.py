@@ -4,7 +4,8 @@ has the feature), appended with the machine to benchmarks/results/benchmarks.csv
 
 The "before" figures run in fresh processes on a tree of release 0.2 (``git worktree add
 /tmp/base b7d7dc2``, or any folder given by $RAILBOOK_BEFORE), outside this repository; without
-one they are left out.
+one they are left out. A tree other than 0.2 is named by $RAILBOOK_BEFORE_LABEL (its commit),
+which labels its figures and rows.
 """
 
 import csv
@@ -76,9 +77,11 @@ def before(code: str, timeout: float = 1800.0, env: dict | None = None):
     return float(out.stdout.split()[-1])
 
 
-def report(name, value, before=None, note="", before_label="0.2", **extra):
+def report(name, value, before=None, note="", before_label=None, **extra):
     """Print a figure next to its target, the last recorded value and (``before``) the same
     figure measured on release 0.2 (or the tree ``before_label`` names) in this run; record them."""
+    if before_label is None:  # the tree $RAILBOOK_BEFORE holds, as $RAILBOOK_BEFORE_LABEL names it
+        before_label = os.environ.get("RAILBOOK_BEFORE_LABEL", "0.2")
     target, unit, _ = TARGETS[name]
     last = _last(name)
     ok = "ok" if value <= target else "ABOVE TARGET"
