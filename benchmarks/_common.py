@@ -13,6 +13,7 @@ import os
 import subprocess
 import sys
 import tempfile
+import time
 from pathlib import Path
 
 from railbook.workbook import benchmark
@@ -77,6 +78,38 @@ def before(code: str, timeout: float = 1800.0, env: dict | None = None):
     return float(out.stdout.split()[-1])
 
 
+#: a figure taken while a fixed pure-Python loop (:func:`host_loop`) runs this many times slower
+#: than its median over the rows recorded on the same processor is flagged: a shared machine
+#: slowed some 1.5 to 2.5 times for everything while its load average stayed below 1
+SLOW_HOST = 1.3
+
+
+def host_loop(repeat: int = 3) -> float:
+    """[s] the best of ``repeat`` runs of 10^6 pure-Python additions: the host's own speed,
+    timed beside every figure (recorded as ``host_loop_s``)."""
+    best = float("inf")
+    for _ in range(repeat):
+        t0 = time.perf_counter()
+        total = 0
+        for i in range(10**6):
+            total += i
+        best = min(best, time.perf_counter() - t0)
+    return best
+
+
+def _usual_host_loop(cpu: str):
+    """The median host_loop_s of the rows recorded on ``cpu`` (None before any)."""
+    if not RESULTS.exists():
+        return None
+    with open(RESULTS, newline="") as fh:
+        v = sorted(
+            float(r["host_loop_s"])
+            for r in csv.DictReader(fh)
+            if r.get("host_loop_s") and r.get("cpu") == cpu
+        )
+    return v[len(v) // 2] if v else None
+
+
 def report(name, value, before=None, note="", before_label=None, **extra):
     """Print a figure next to its target, the last recorded value and (``before``) the same
     figure measured on release 0.2 (or the tree ``before_label`` names) in this run; record them."""
@@ -88,9 +121,20 @@ def report(name, value, before=None, note="", before_label=None, **extra):
     prev = f"  (last: {float(last['value']):.3g} {unit}, {last['date']}, {last['commit']})" if last else ""
     was = f"  {before_label}: {before:.3g} {unit}" if before is not None else ""
     load = os.getloadavg()[0]  # other work on the machine: the figures are only as good as this is low
+    host, usual = host_loop(), _usual_host_loop(benchmark.machine()["cpu"])
+    slow = ""
+    if usual is not None and host > SLOW_HOST * usual:
+        slow = f"  HOST SLOW: its loop {host:.3g} s against {usual:.3g} s usually, not comparable"
     line = f"{name:<34s} {value:10.3g} {unit:<2s} target <= {target:<8.3g} {ok}{was}"
-    print(f"{line}  [load {load:.1f}]{prev}{note}", flush=True)
-    row = {"figure": name, "value": value, "target": target, "unit": unit, "load_average": round(load, 2)}
+    print(f"{line}  [load {load:.1f}]{prev}{note}{slow}", flush=True)
+    row = {
+        "figure": name,
+        "value": value,
+        "target": target,
+        "unit": unit,
+        "load_average": round(load, 2),
+        "host_loop_s": round(host, 4),
+    }
     taken = sorted(set(extra) & {*row, "measured_on"})
     if taken:  # (explorer.py's figure=... once wrote its seconds over the figure's name)
         raise ValueError(f"report({name!r}): {taken} name the row's own columns; call them otherwise")
