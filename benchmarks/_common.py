@@ -47,14 +47,18 @@ TARGETS = {
 }
 
 
-def _last(name):
+def _recorded() -> list:
+    """The rows recorded so far (none before the first)."""
     if not RESULTS.exists():
-        return None
+        return []
     with open(RESULTS, newline="") as fh:
-        # this tree's rows (the "before" of a run is not what this tree measured last)
-        mine = (name, "this tree")
-        rows = [r for r in csv.DictReader(fh) if (r.get("figure"), r.get("measured_on")) == mine]
-    return rows[-1] if rows else None
+        return list(csv.DictReader(fh))
+
+
+def _last(rows, name):
+    """This tree's last row of ``name`` (the "before" of a run is not what this tree measured)."""
+    mine = [r for r in rows if (r.get("figure"), r.get("measured_on")) == (name, "this tree")]
+    return mine[-1] if mine else None
 
 
 def has_before() -> bool:
@@ -97,16 +101,9 @@ def host_loop(repeat: int = 3) -> float:
     return best
 
 
-def _usual_host_loop(cpu: str):
-    """The median host_loop_s of the rows recorded on ``cpu`` (None before any)."""
-    if not RESULTS.exists():
-        return None
-    with open(RESULTS, newline="") as fh:
-        v = sorted(
-            float(r["host_loop_s"])
-            for r in csv.DictReader(fh)
-            if r.get("host_loop_s") and r.get("cpu") == cpu
-        )
+def _usual_host_loop(rows, cpu: str):
+    """The median host_loop_s of the ``rows`` recorded on ``cpu`` (None before any)."""
+    v = sorted(float(r["host_loop_s"]) for r in rows if r.get("host_loop_s") and r.get("cpu") == cpu)
     return v[len(v) // 2] if v else None
 
 
@@ -116,12 +113,13 @@ def report(name, value, before=None, note="", before_label=None, **extra):
     if before_label is None:  # the tree $RAILBOOK_BEFORE holds, as $RAILBOOK_BEFORE_LABEL names it
         before_label = os.environ.get("RAILBOOK_BEFORE_LABEL", "0.2")
     target, unit, _ = TARGETS[name]
-    last = _last(name)
+    recorded = _recorded()
+    last = _last(recorded, name)
     ok = "ok" if value <= target else "ABOVE TARGET"
     prev = f"  (last: {float(last['value']):.3g} {unit}, {last['date']}, {last['commit']})" if last else ""
     was = f"  {before_label}: {before:.3g} {unit}" if before is not None else ""
     load = os.getloadavg()[0]  # other work on the machine: the figures are only as good as this is low
-    host, usual = host_loop(), _usual_host_loop(benchmark.machine()["cpu"])
+    host, usual = host_loop(), _usual_host_loop(recorded, benchmark.cpu_name())
     slow = ""
     if usual is not None and host > SLOW_HOST * usual:
         slow = f"  HOST SLOW: its loop {host:.3g} s against {usual:.3g} s usually, not comparable"

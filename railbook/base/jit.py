@@ -84,8 +84,8 @@ def sources_stamp() -> bytes:
     stamp, a change in a callee's file alone (an edit, a ``git checkout``) left the loop's
     cached code, with the old callee, in use. Stamped with all of them, any change recompiles.
     """
-    files = _compiled_modules()
-    return _digest(tuple((str(f), f.stat().st_mtime_ns, f.stat().st_size) for f in files))
+    stats = ((f, f.stat()) for f in _compiled_modules())
+    return _digest(tuple((str(f), st.st_mtime_ns, st.st_size) for f, st in stats))
 
 
 @functools.lru_cache(maxsize=8)

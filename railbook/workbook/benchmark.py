@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import csv
 import datetime
+import io
 import os
 import platform
 import subprocess
@@ -21,6 +22,19 @@ from pathlib import Path
 
 import numpy as np
 
+from ..base.files import write_atomic
+
+
+def cpu_name() -> str:
+    """The processor's model name (/proc/cpuinfo), else what platform knows of it."""
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                return line.split(":", 1)[1].strip()
+    except OSError:
+        pass
+    return platform.processor() or platform.machine()
+
 
 def machine() -> dict:
     """What the numbers were measured on: CPU, cores, Python and library versions, commit."""
@@ -29,14 +43,6 @@ def machine() -> dict:
 
     from .._version import __version__
 
-    cpu = platform.processor() or platform.machine()
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                cpu = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
     try:
         commit = subprocess.run(
             ["git", "rev-parse", "--short", "HEAD"],
@@ -49,7 +55,7 @@ def machine() -> dict:
         commit = ""
     return {
         "date": datetime.datetime.now().isoformat(timespec="seconds"),
-        "cpu": cpu,
+        "cpu": cpu_name(),
         "cores": os.cpu_count(),
         "python": platform.python_version(),
         "numpy": np.__version__,
@@ -188,11 +194,9 @@ def record(path, rows: list[dict], **context) -> Path:
         with open(path, newline="") as fh:
             old = list(csv.DictReader(fh))
         fields = list(dict.fromkeys(list(old[0]) + fields)) if old else fields
-    part = path.with_name(path.name + ".part")  # written whole, then put in place: never half
-    with open(part, "w", newline="") as fh:
-        w = csv.DictWriter(fh, fieldnames=fields)
-        w.writeheader()
-        for r in old + full:
-            w.writerow(r)
-    os.replace(part, path)
-    return path
+    text = io.StringIO(newline="")
+    w = csv.DictWriter(text, fieldnames=fields)
+    w.writeheader()
+    for r in old + full:
+        w.writerow(r)
+    return write_atomic(path, text.getvalue().encode())  # never half a file
