@@ -385,86 +385,150 @@ def harmonic_response(kb, cb, mb, omegas, rhs, j):
     return out
 
 
+#: lanes free_step_lanes solves at once: a row of its work buffer holds LANE_WIDTH
+#: displacements, then LANE_WIDTH results, then LANE_WIDTH right-hand sides
+LANE_WIDTH = 16
+_LANES_ROW = 3 * LANE_WIDTH
+# the buffer's offsets as unsigned constants (free_step_lanes): rows 1..8 apart, and its parts
+_U = np.uint64
+_O1, _O2, _O3, _O4, _O5, _O6, _O7, _O8 = (_U(k * _LANES_ROW) for k in range(1, 9))
+_X_PART, _R_PART = _U(LANE_WIDTH), _U(2 * LANE_WIDTH)
+
+
+def lanes_buffer(n: int, lanes: int) -> np.ndarray:
+    """The work buffer of :func:`free_step_lanes` for n DOFs (zeros: its padding rows stay so)."""
+    return np.zeros((n + 2 * PAD, _LANES_ROW)) if lanes > 1 else np.zeros((1, 1))
+
+
 @njit
-def free_step_lanes(tag, Kr, LfT, LbT, U, rex, x):
+def free_step_lanes(tag, Kr, LfT, LbT, U, rex, x, B):  # noqa: C901 - the terms of every bandwidth
     """:func:`free_step` for several right-hand sides at once, the lanes innermost.
 
     ``len(tag)`` is the bandwidth (a tuple: the terms below beyond it are compiled out).
     ``U`` (n + 2 PAD, L) and ``x`` (n + 2 PAD, L) padded with PAD rows of zeros on either
-    side, ``rex`` (n, L): lane l of every array is one independent system (a realisation).
-    Each lane's row is one expression of the operations free_step makes, in the same order
-    (a term with a zero of the padding subtracts an exact zero), so every lane's result is
-    bit-identical to free_step's on that lane alone. The loop over the lanes reads rows of
-    U and x (contiguous) and writes one: it vectorises, and a row's sums stay in registers
-    (the form that sums statement by statement into x made every term a store and a load
-    of the same row: 3.4 against 2.5 [us] a lane on 16 lanes of a 90 m ballast track).
+    side, ``rex`` (n, L): lane l of every array is one independent system (a realisation);
+    ``B`` the work buffer (:func:`lanes_buffer`). Each lane's row is one expression of the
+    operations free_step makes, in the same order (a term with a zero of the padding
+    subtracts an exact zero), so every lane's result is bit-identical to free_step's on that
+    lane alone.
+
+    The lanes run LANE_WIDTH at a time through ``B``, whose row holds a block's
+    displacements, results and right-hand sides side by side: every term of a row is then
+    one array at a distance known when compiling, and the indices are unsigned (no test for
+    negative ones), so the loop over the lanes vectorises without a test per row of whether
+    the arrays overlap (LLVM's, which cost more than the row's arithmetic: 16 lanes of a
+    583-DOF window, 40 against 8 us a solve, same process, interleaved).
     """
     bw = len(tag)
     n = Kr.shape[0]
     L = U.shape[1]
-    for i in range(n):
-        p = PAD + i
-        kr, lf, r, xp, uc = Kr[i], LfT[i], rex[i], x[p], U[p]
-        um1, um2, um3, um4 = U[p - 1], U[p - 2], U[p - 3], U[p - 4]
-        um5, um6, um7, um8 = U[p - 5], U[p - 6], U[p - 7], U[p - 8]
-        up1, up2, up3, up4 = U[p + 1], U[p + 2], U[p + 3], U[p + 4]
-        up5, up6, up7, up8 = U[p + 5], U[p + 6], U[p + 7], U[p + 8]
-        xm1, xm2, xm3, xm4 = x[p - 1], x[p - 2], x[p - 3], x[p - 4]
-        xm5, xm6, xm7, xm8 = x[p - 5], x[p - 6], x[p - 7], x[p - 8]
-        for lane in range(L):
-            a = kr[bw] * uc[lane]
-            if bw >= 8:
-                a += kr[bw - 8] * um8[lane] + kr[bw + 8] * up8[lane]
-            if bw >= 7:
-                a += kr[bw - 7] * um7[lane] + kr[bw + 7] * up7[lane]
-            if bw >= 6:
-                a += kr[bw - 6] * um6[lane] + kr[bw + 6] * up6[lane]
-            if bw >= 5:
-                a += kr[bw - 5] * um5[lane] + kr[bw + 5] * up5[lane]
-            if bw >= 4:
-                a += kr[bw - 4] * um4[lane] + kr[bw + 4] * up4[lane]
-            if bw >= 3:
-                a += kr[bw - 3] * um3[lane] + kr[bw + 3] * up3[lane]
+    Bf = B.reshape(B.size)
+    for blk in range((L + LANE_WIDTH - 1) // LANE_WIDTH):
+        first = blk * LANE_WIDTH
+        nb = _U(min(LANE_WIDTH, L - first))
+        f0 = _U(first)
+        for i in range(n):
+            q0 = _U((PAD + i) * _LANES_ROW)
+            ur, rr = U[PAD + i], rex[i]
+            for lane in range(nb):
+                Bf[q0 + lane] = ur[f0 + lane]
+                Bf[q0 + _R_PART + lane] = rr[f0 + lane]
+        for i in range(n):
+            q0 = _U((PAD + i) * _LANES_ROW)
+            kr, lf = Kr[i], LfT[i]
+            k0, km1, kp1, l0, l1 = kr[bw], kr[bw - 1], kr[bw + 1], lf[0], lf[1]
+            km2 = kp2 = km3 = kp3 = km4 = kp4 = km5 = kp5 = km6 = kp6 = km7 = kp7 = km8 = kp8 = 0.0
+            l2 = l3 = l4 = l5 = l6 = l7 = l8 = 0.0
             if bw >= 2:
-                a += kr[bw - 2] * um2[lane] + kr[bw + 2] * up2[lane]
-            a += kr[bw - 1] * um1[lane] + kr[bw + 1] * up1[lane]
-            v = (4.0 * a + r[lane]) * lf[0]
-            if bw >= 8:
-                v -= lf[8] * xm8[lane]
-            if bw >= 7:
-                v -= lf[7] * xm7[lane]
-            if bw >= 6:
-                v -= lf[6] * xm6[lane]
-            if bw >= 5:
-                v -= lf[5] * xm5[lane]
-            if bw >= 4:
-                v -= lf[4] * xm4[lane]
+                km2, kp2, l2 = kr[bw - 2], kr[bw + 2], lf[2]
             if bw >= 3:
-                v -= lf[3] * xm3[lane]
-            if bw >= 2:
-                v -= lf[2] * xm2[lane]
-            v -= lf[1] * xm1[lane]
-            xp[lane] = v
-    for i in range(n - 1, -1, -1):
-        p = PAD + i
-        lb, xp = LbT[i], x[p]
-        xq1, xq2, xq3, xq4 = x[p + 1], x[p + 2], x[p + 3], x[p + 4]
-        xq5, xq6, xq7, xq8 = x[p + 5], x[p + 6], x[p + 7], x[p + 8]
-        for lane in range(L):
-            v = xp[lane] * lb[0]
-            if bw >= 8:
-                v -= lb[8] * xq8[lane]
-            if bw >= 7:
-                v -= lb[7] * xq7[lane]
-            if bw >= 6:
-                v -= lb[6] * xq6[lane]
-            if bw >= 5:
-                v -= lb[5] * xq5[lane]
+                km3, kp3, l3 = kr[bw - 3], kr[bw + 3], lf[3]
             if bw >= 4:
-                v -= lb[4] * xq4[lane]
-            if bw >= 3:
-                v -= lb[3] * xq3[lane]
+                km4, kp4, l4 = kr[bw - 4], kr[bw + 4], lf[4]
+            if bw >= 5:
+                km5, kp5, l5 = kr[bw - 5], kr[bw + 5], lf[5]
+            if bw >= 6:
+                km6, kp6, l6 = kr[bw - 6], kr[bw + 6], lf[6]
+            if bw >= 7:
+                km7, kp7, l7 = kr[bw - 7], kr[bw + 7], lf[7]
+            if bw >= 8:
+                km8, kp8, l8 = kr[bw - 8], kr[bw + 8], lf[8]
+            for lane in range(nb):
+                q = q0 + lane
+                a = k0 * Bf[q]
+                if bw >= 8:
+                    a += km8 * Bf[q - _O8] + kp8 * Bf[q + _O8]
+                if bw >= 7:
+                    a += km7 * Bf[q - _O7] + kp7 * Bf[q + _O7]
+                if bw >= 6:
+                    a += km6 * Bf[q - _O6] + kp6 * Bf[q + _O6]
+                if bw >= 5:
+                    a += km5 * Bf[q - _O5] + kp5 * Bf[q + _O5]
+                if bw >= 4:
+                    a += km4 * Bf[q - _O4] + kp4 * Bf[q + _O4]
+                if bw >= 3:
+                    a += km3 * Bf[q - _O3] + kp3 * Bf[q + _O3]
+                if bw >= 2:
+                    a += km2 * Bf[q - _O2] + kp2 * Bf[q + _O2]
+                a += km1 * Bf[q - _O1] + kp1 * Bf[q + _O1]
+                v = (4.0 * a + Bf[q + _R_PART]) * l0
+                qx = q + _X_PART
+                if bw >= 8:
+                    v -= l8 * Bf[qx - _O8]
+                if bw >= 7:
+                    v -= l7 * Bf[qx - _O7]
+                if bw >= 6:
+                    v -= l6 * Bf[qx - _O6]
+                if bw >= 5:
+                    v -= l5 * Bf[qx - _O5]
+                if bw >= 4:
+                    v -= l4 * Bf[qx - _O4]
+                if bw >= 3:
+                    v -= l3 * Bf[qx - _O3]
+                if bw >= 2:
+                    v -= l2 * Bf[qx - _O2]
+                v -= l1 * Bf[qx - _O1]
+                Bf[qx] = v
+        for i in range(n - 1, -1, -1):
+            q0 = _U((PAD + i) * _LANES_ROW) + _X_PART
+            lb = LbT[i]
+            b0, b1 = lb[0], lb[1]
+            b2 = b3 = b4 = b5 = b6 = b7 = b8 = 0.0
             if bw >= 2:
-                v -= lb[2] * xq2[lane]
-            v -= lb[1] * xq1[lane]
-            xp[lane] = v
+                b2 = lb[2]
+            if bw >= 3:
+                b3 = lb[3]
+            if bw >= 4:
+                b4 = lb[4]
+            if bw >= 5:
+                b5 = lb[5]
+            if bw >= 6:
+                b6 = lb[6]
+            if bw >= 7:
+                b7 = lb[7]
+            if bw >= 8:
+                b8 = lb[8]
+            for lane in range(nb):
+                q = q0 + lane
+                v = Bf[q] * b0
+                if bw >= 8:
+                    v -= b8 * Bf[q + _O8]
+                if bw >= 7:
+                    v -= b7 * Bf[q + _O7]
+                if bw >= 6:
+                    v -= b6 * Bf[q + _O6]
+                if bw >= 5:
+                    v -= b5 * Bf[q + _O5]
+                if bw >= 4:
+                    v -= b4 * Bf[q + _O4]
+                if bw >= 3:
+                    v -= b3 * Bf[q + _O3]
+                if bw >= 2:
+                    v -= b2 * Bf[q + _O2]
+                v -= b1 * Bf[q + _O1]
+                Bf[q] = v
+        for i in range(n):
+            q0 = _U((PAD + i) * _LANES_ROW) + _X_PART
+            xr = x[PAD + i]
+            for lane in range(nb):
+                xr[f0 + lane] = Bf[q0 + lane]

@@ -140,8 +140,12 @@ State = namedtuple("State", ["u", "u_prev", "v", "z", "zd", "zdd", "F", "F_prev"
 #: padded like State.u for the lanes kernel), the wheels' influence windows Y and their first
 #: DOFs, the vehicle's free
 #: right-hand side and state (nv, lanes), the free compressions (unknowns, lanes), the
-#: coupling matrix of the unknowns, one lane's compressions and forces, the voids' b terms
-Work = namedtuple("Work", ["u_next", "r", "x", "xp", "Y", "ylo", "rv", "zfree", "d", "cm", "d1", "f1", "vb"])
+#: coupling matrix of the unknowns, one lane's compressions and forces, the voids' b terms,
+#: the lanes solve's buffer (railbook.banded.lanes_buffer), a chunk's envelopes of the pads'
+#: forces, rail deflections and support forces (3, pads, lanes)
+Work = namedtuple(
+    "Work", ["u_next", "r", "x", "xp", "Y", "ylo", "rv", "zfree", "d", "cm", "d1", "f1", "vb", "B", "env"]
+)
 #: steps s0 + 1 ... s1 of a passage, on a model whose first element is the passage's element
 #: elem_offset and whose first pad its pad pad_offset (0, 0 for the whole route); the
 #: monitored pads' local indices (-1: not in the model) and the rail DOF whose deflection is
@@ -223,6 +227,11 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                 if bot >= 0 and 0 <= ib < WU:
                     g -= trk.ucols[q2, ib]
                 cm[nw + q, nw + q2] = g
+    env, po = wk.env, ch.pad_offset
+    for k in range(3):
+        for p in range(npad):
+            for lane in range(L):
+                env[k, p, lane] = -np.inf
     for s in range(ch.s0 + 1, ch.s1 + 1):
         # free track: u_free = 2 u - u_prev - K_eff^-1 (4 K u + 4/dt C (u - u_prev) - 2 f[n] - f[n-1])
         for i in range(n):
@@ -254,7 +263,7 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                 trk.tag, trk.Kr, trk.LfT, trk.LbT, U.reshape(U.shape[0]), r.reshape(n), x.reshape(n)
             )
         else:
-            banded.free_step_lanes(trk.tag, trk.Kr, trk.LfT, trk.LbT, U, r, xp)
+            banded.free_step_lanes(trk.tag, trk.Kr, trk.LfT, trk.LbT, U, r, xp, wk.B)
         for i in range(n):
             for lane in range(L):
                 xi = x[i, lane] if L == 1 else xp[P + i, lane]
@@ -383,26 +392,6 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                     )
                 else:
                     out.primary_force[lane, w, s] = veh.static_primary[w]
-            po = ch.pad_offset
-            penv = out.pad_force_envelope[lane]
-            denv = out.rail_deflection_envelope[lane]
-            senv = out.support_force_envelope[lane]
-            for p in range(max(exc.pad_lo[s] - po, 0), min(exc.pad_hi[s] - po, npad)):  # branchless
-                pr, ps = pad_rail[p], pad_support[p]
-                ur = U[P + pr, lane]
-                f = kp[p] * (ur - U[P + ps, lane]) + cp[p] * (v[vrow[pr], lane] - v[vrow[ps], lane])
-                penv[po + p] = max(penv[po + p], f)
-                denv[po + p] = max(denv[po + p], ur)
-                top, bot = sup_top[p], sup_bot[p]  # bot = -1: ground (a zero of U's padding and v's last row)
-                fs = sk[p] * (U[P + top, lane] - U[P + bot, lane]) + sc[p] * (
-                    v[vrow[top], lane] - v[vrow[bot], lane]
-                )
-                senv[po + p] = max(senv[po + p], fs)  # sk, sc = 0 for a void: its contact force, below
-            if len(vtag):
-                for q in range(nu):  # a void's force is its contact force, not its spring's
-                    gq = po + trk.void[q]
-                    if Pv[q, lane] > out.support_force_envelope[lane, gq]:
-                        out.support_force_envelope[lane, gq] = Pv[q, lane]
             for m in range(len(ch.monitored)):
                 p = ch.monitored[m]
                 if p >= 0:
@@ -411,6 +400,37 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                     out.pad_force[lane, m, s] = kp[p] * du + cp[p] * (v[vrow[pr], lane] - v[vrow[ps], lane])
             if ch.centre >= 0:
                 out.rail_deflection[lane, s] = U[P + ch.centre, lane]
+        # the envelopes of the pads within reach, every lane of a pad at once (wk.env, merged
+        # into out's after the chunk: a maximum in any order is the same)
+        for p in range(max(exc.pad_lo[s] - po, 0), min(exc.pad_hi[s] - po, npad)):
+            pr, ps = pad_rail[p], pad_support[p]
+            top, bot = sup_top[p], sup_bot[p]  # bot = -1: ground (a zero of U's padding and v's last row)
+            kpp, cpp, skp, scp = kp[p], cp[p], sk[p], sc[p]  # sk, sc = 0 for a void: its contact force, below
+            ur_, us_, ut_, ub_ = U[P + pr], U[P + ps], U[P + top], U[P + bot]
+            vr_, vs_, vt_, vb_ = v[vrow[pr]], v[vrow[ps]], v[vrow[top]], v[vrow[bot]]
+            penv, denv, senv = env[0, p], env[1, p], env[2, p]
+            for lane in range(L):
+                ur = ur_[lane]
+                f = kpp * (ur - us_[lane]) + cpp * (vr_[lane] - vs_[lane])
+                penv[lane] = max(penv[lane], f)
+                denv[lane] = max(denv[lane], ur)
+                fs = skp * (ut_[lane] - ub_[lane]) + scp * (vt_[lane] - vb_[lane])
+                senv[lane] = max(senv[lane], fs)
+        if len(vtag):
+            for q in range(nu):  # a void's force is its contact force, not its spring's
+                senv = env[2, trk.void[q]]
+                for lane in range(L):
+                    if Pv[q, lane] > senv[lane]:
+                        senv[lane] = Pv[q, lane]
+    for p in range(npad):
+        for lane in range(L):
+            out.pad_force_envelope[lane, po + p] = max(out.pad_force_envelope[lane, po + p], env[0, p, lane])
+            out.rail_deflection_envelope[lane, po + p] = max(
+                out.rail_deflection_envelope[lane, po + p], env[1, p, lane]
+            )
+            out.support_force_envelope[lane, po + p] = max(
+                out.support_force_envelope[lane, po + p], env[2, p, lane]
+            )
     return U, Up  # the buffers now holding the last two displacements
 
 
@@ -618,7 +638,7 @@ def initial_state(u0, z0, F0, P0, lanes: int, n_velocities: int) -> State:
     )
 
 
-def work_arrays(n: int, nv: int, nw: int, nu: int, lanes: int) -> Work:
+def work_arrays(n: int, nv: int, nw: int, nu: int, lanes: int, n_pads: int) -> Work:
     """The loop's scratch arrays (railbook.integration.Work)."""
     P = banded.PAD
     m = nw + nu
@@ -636,6 +656,8 @@ def work_arrays(n: int, nv: int, nw: int, nu: int, lanes: int) -> Work:
         np.empty(m),
         np.empty(m),
         np.empty(max(nu, 1)),
+        banded.lanes_buffer(n, lanes),
+        np.empty((3, n_pads, lanes)),
     )
 
 

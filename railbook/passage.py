@@ -333,7 +333,7 @@ def run_arrays(
     con = integration.contact_law(law, vm)
     st = integration.initial_state(u0, z0, F0, P0, lanes, len(ts.vdof))
     nw, ns1 = xw.shape
-    wk = integration.work_arrays(tm.n_dof, z0.shape[0], nw, len(P0), lanes)
+    wk = integration.work_arrays(tm.n_dof, z0.shape[0], nw, len(P0), lanes, len(ts.pad_rail))
     out = integration.outputs(lanes, nw, ns1, len(pads), len(tm.x_sleepers))
     centre = (
         tm.rail_w_dof(0.0) if isinstance(tm.track, Track) else _nearest_rail_dof(tm, 0.5 * tm.track.length)

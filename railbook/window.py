@@ -233,8 +233,13 @@ def run(case, vm, xw, rw, law: int, margin: float):
             _record_start(out, tm, u0, F0, P0, z0, vm, pads - k0, centre_dof - d0, k0)
         else:
             st = _carry(st, prev, ts, tm.n_dof, d0, k0, lanes)
-        if wk is None or wk.r.shape[0] != tm.n_dof or wk.cm.shape[0] != nw + len(ts.void):
-            wk = integration.work_arrays(tm.n_dof, st.z.shape[0], nw, len(ts.void), lanes)
+        if (
+            wk is None
+            or wk.r.shape[0] != tm.n_dof
+            or wk.cm.shape[0] != nw + len(ts.void)
+            or wk.env.shape[1] != len(ts.pad_rail)
+        ):
+            wk = integration.work_arrays(tm.n_dof, st.z.shape[0], nw, len(ts.void), lanes, len(ts.pad_rail))
         else:  # the wheels' influence windows start empty
             wk.Y[:] = 0.0
             wk.ylo[:] = 0
