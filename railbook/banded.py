@@ -401,16 +401,17 @@ def lanes_buffer(n: int, lanes: int) -> np.ndarray:
 
 
 @njit
-def free_step_lanes(tag, Kr, LfT, LbT, U, rex, x, B):  # noqa: C901 - the terms of every bandwidth
-    """:func:`free_step` for several right-hand sides at once, the lanes innermost.
+def free_step_lanes(tag, Kr, LfT, LbT, U, Up, rex, Un, B):  # noqa: C901 - the terms of every bandwidth
+    """:func:`free_step` for several right-hand sides at once, the lanes innermost, and the
+    free displacements from it: ``Un = 2 U - Up - x``.
 
     ``len(tag)`` is the bandwidth (a tuple: the terms below beyond it are compiled out).
-    ``U`` (n + 2 PAD, L) and ``x`` (n + 2 PAD, L) padded with PAD rows of zeros on either
-    side, ``rex`` (n, L): lane l of every array is one independent system (a realisation);
-    ``B`` the work buffer (:func:`lanes_buffer`). Each lane's row is one expression of the
+    ``U``, ``Up`` and ``Un`` (n + 2 PAD, L) padded with PAD rows of zeros on either side,
+    ``rex`` (n, L): lane l of every array is one independent system (a realisation); ``B``
+    the work buffer (:func:`lanes_buffer`). Each lane's row is one expression of the
     operations free_step makes, in the same order (a term with a zero of the padding
-    subtracts an exact zero), so every lane's result is bit-identical to free_step's on that
-    lane alone.
+    subtracts an exact zero), and so is ``Un``'s of the time loop's, so every lane's result
+    is bit-identical to that of free_step and the loop on that lane alone.
 
     The lanes run LANE_WIDTH at a time through ``B``, whose row holds a block's
     displacements, results and right-hand sides side by side: every term of a row is then
@@ -528,7 +529,7 @@ def free_step_lanes(tag, Kr, LfT, LbT, U, rex, x, B):  # noqa: C901 - the terms 
                 v -= b1 * Bf[q + _O1]
                 Bf[q] = v
         for i in range(n):
-            q0 = _U((PAD + i) * _LANES_ROW) + _X_PART
-            xr = x[PAD + i]
+            q0 = _U((PAD + i) * _LANES_ROW)
+            upr, unr = Up[PAD + i], Un[PAD + i]
             for lane in range(nb):
-                xr[f0 + lane] = Bf[q0 + lane]
+                unr[f0 + lane] = 2.0 * Bf[q0 + lane] - upr[f0 + lane] - Bf[q0 + _X_PART + lane]

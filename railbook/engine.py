@@ -81,14 +81,31 @@ def summarise(ds, case: Case) -> dict:
 #: most cases sent to a worker at once (the default group_size): those of a group share
 #: their track model's factorisation
 MAX_LANES = 16
-#: realisations a sweep integrates together as lanes of one loop (railbook.passage.run_lanes,
-#: bit-identical to one at a time): only in full blocks of LANE_BLOCK, the rest one at a time.
-#: What lanes share is a passage's own work (its windows' systems, the static start, the
-#: wheels' influence columns); of the step, only the banded solve vectorises over the lanes
-#: (railbook.banded.free_step_lanes), the rest runs lane by lane. On the 2-core machine
-#: (ballast, D2, 360 km/h, with the run-in, on windows), 16 lanes cost 0.70-0.74x the same
-#: passages one at a time (0.86-0.91x before that solve kept a row's sums in registers)
-LANE_BLOCK = 16
+#: fewest realisations a sweep integrates together as lanes of one loop
+#: (railbook.passage.run_lanes, bit-identical to one at a time): a worker's realisations run in
+#: blocks of at most MAX_LANES, as equal in size as they can be, and a block smaller than
+#: LANE_MIN one passage at a time. What lanes share is a passage's own work (its windows'
+#: systems, the static start, the wheels' influence columns) and the vectorised loops over
+#: them (railbook.banded.free_step_lanes, the envelopes); the rest of the step runs lane by
+#: lane. On the 2-core machine (ballast, D2, 360 km/h, with the run-in, on windows), a lane
+#: costs 1.44, 0.95, 0.53, 0.54 and 0.43x a passage alone in blocks of 2, 4, 8, 10 and 16
+LANE_MIN = 8
+
+
+def lane_blocks(idx, most=None, least=None) -> list:
+    """The blocks of ``idx`` (the indices of realisations) run as lanes: ceil(n / most) blocks
+    of equal size or one less, each of at least ``least`` (default LANE_MIN; ``most``:
+    MAX_LANES), the others split into blocks of one."""
+    most = MAX_LANES if most is None else most
+    least = LANE_MIN if least is None else least
+    idx = list(idx)
+    k = -(-len(idx) // most)  # ceil
+    parts, j = [], 0
+    for b in range(k):
+        size = len(idx) // k + (1 if b < len(idx) % k else 0)
+        part, j = idx[j : j + size], j + size
+        parts += [part] if len(part) >= least else [[i] for i in part]
+    return parts
 
 
 def run_case(case: Case) -> dict:
@@ -98,8 +115,8 @@ def run_case(case: Case) -> dict:
 
 def run_group(cases: list) -> list:
     """Worker: several cases that share track, vehicle and time step (one factorisation);
-    those that differ only in their rail run together, as lanes of one loop (in full blocks of
-    LANE_BLOCK; the rest one at a time)."""
+    those that differ only in their rail run together, as lanes of one loop (in blocks of
+    :func:`lane_blocks`)."""
     from .passage import lane_key, run_lanes
 
     out = [None] * len(cases)
@@ -107,12 +124,33 @@ def run_group(cases: list) -> list:
     for i, c in enumerate(cases):
         by_lane.setdefault(lane_key(c), []).append(i)
     for idx in by_lane.values():
-        full = len(idx) - len(idx) % LANE_BLOCK
-        parts = [idx[j : j + LANE_BLOCK] for j in range(0, full, LANE_BLOCK)] + [[i] for i in idx[full:]]
-        for part in parts:
+        for part in lane_blocks(idx):
             for i, ds in zip(part, run_lanes([cases[i] for i in part])):
                 out[i] = summarise(ds, cases[i])
     return out
+
+
+def _groups(todo, group_size: int) -> list:
+    """The work sent to the workers: ``todo``'s items (idxs, key, case) in groups of at most
+    ``group_size`` that share their track's factorisation (group_key); realisations that can
+    run as lanes (passage.lane_key) in blocks of lane_blocks of their own, the rest together."""
+    from .passage import lane_key
+
+    by_group, groups = {}, []
+    for item in todo:
+        by_group.setdefault(group_key(item[2]), []).append(item)
+    for g in by_group.values():
+        by_lane, singles = {}, []
+        for item in g:
+            by_lane.setdefault(lane_key(item[2]), []).append(item)
+        for items in by_lane.values():
+            for part in lane_blocks(range(len(items)), most=min(group_size, MAX_LANES)):
+                if len(part) > 1:
+                    groups.append([items[i] for i in part])
+                else:
+                    singles.append(items[part[0]])
+        groups += [singles[i : i + group_size] for i in range(0, len(singles), group_size)]
+    return groups
 
 
 def group_key(case: Case) -> tuple:
@@ -290,7 +328,7 @@ def run(grid: Grid, store=None, executor=None, jobs=None, progress=None, group_s
         terminal), or a callback(done, total, cached)
     group_size : int  most cases sent to a worker at once (1: each case on its own, the
         finest resume granularity; default MAX_LANES: a worker's cases share their track's
-        factorisation, and realisations run as lanes of one loop in full blocks of LANE_BLOCK)
+        factorisation, and realisations run as lanes of one loop: lane_blocks)
     stop : threading.Event, optional  set it to stop: cases not started are cancelled, the
         finished ones kept; run then raises KeyboardInterrupt
 
@@ -354,12 +392,7 @@ def _run(grid, store, executor, workers, progress, group_size, stop):
                 store.put(key, case, rec, idx)
         bar.step()
 
-    by_group = {}
-    for item in todo:
-        by_group.setdefault(group_key(item[2]), []).append(item)
-    groups = [
-        g[i : i + int(group_size)] for g in by_group.values() for i in range(0, len(g), int(group_size))
-    ]
+    groups = _groups(todo, int(group_size))
     groups.sort(key=lambda g: -sum(cost(item[2]) for item in g))
     if todo and executor is None and (workers == 1 or len(groups) == 1):
         for g in groups:  # in this process, each group kept as soon as it is done

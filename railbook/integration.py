@@ -136,15 +136,15 @@ Excitation = namedtuple("Excitation", ["elem", "Nw", "alpha", "r", "pad_lo", "pa
 #: forces now and one step back (n_voids, lanes)
 State = namedtuple("State", ["u", "u_prev", "v", "z", "zd", "zdd", "F", "F_prev", "P", "P_prev"])
 #: the loop's scratch arrays (the loop allocates nothing): the next track displacements
-#: (padded like State.u), the free-step right-hand side and solution (n, lanes; the solution
-#: padded like State.u for the lanes kernel), the wheels' influence windows Y and their first
+#: (padded like State.u), the free-step right-hand side (n, lanes) and one lane's solution
+#: (n, 1; the lanes kernel solves in B), the wheels' influence windows Y and their first
 #: DOFs, the vehicle's free
 #: right-hand side and state (nv, lanes), the free compressions (unknowns, lanes), the
 #: coupling matrix of the unknowns, one lane's compressions and forces, the voids' b terms,
 #: the lanes solve's buffer (railbook.banded.lanes_buffer), a chunk's envelopes of the pads'
 #: forces, rail deflections and support forces (3, pads, lanes)
 Work = namedtuple(
-    "Work", ["u_next", "r", "x", "xp", "Y", "ylo", "rv", "zfree", "d", "cm", "d1", "f1", "vb", "B", "env"]
+    "Work", ["u_next", "r", "x", "Y", "ylo", "rv", "zfree", "d", "cm", "d1", "f1", "vb", "B", "env"]
 )
 #: steps s0 + 1 ... s1 of a passage, on a model whose first element is the passage's element
 #: elem_offset and whose first pad its pad pad_offset (0, 0 for the whole route); the
@@ -207,7 +207,7 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
     P = banded.PAD
     eo = ch.elem_offset
     U, Up, Un = st.u, st.u_prev, wk.u_next
-    r, x, xp, Y, ylo, rv, zfree = wk.r, wk.x, wk.xp, wk.Y, wk.ylo, wk.rv, wk.zfree
+    r, x, Y, ylo, rv, zfree = wk.r, wk.x, wk.Y, wk.ylo, wk.rv, wk.zfree
     cm, d1, f1, vb = wk.cm, wk.d1, wk.f1, wk.vb
     W = cols.shape[2]
     WU = trk.ucols.shape[1]
@@ -262,12 +262,10 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
             banded.free_step(
                 trk.tag, trk.Kr, trk.LfT, trk.LbT, U.reshape(U.shape[0]), r.reshape(n), x.reshape(n)
             )
+            for i in range(n):
+                Un[P + i, 0] = 2.0 * U[P + i, 0] - Up[P + i, 0] - x[i, 0]
         else:
-            banded.free_step_lanes(trk.tag, trk.Kr, trk.LfT, trk.LbT, U, r, xp, wk.B)
-        for i in range(n):
-            for lane in range(L):
-                xi = x[i, lane] if L == 1 else xp[P + i, lane]
-                Un[P + i, lane] = 2.0 * U[P + i, lane] - Up[P + i, lane] - xi
+            banded.free_step_lanes(trk.tag, trk.Kr, trk.LfT, trk.LbT, U, Up, r, Un, wk.B)
         # free vehicle (Newmark's displacement form, per independent block)
         for i in range(nv):
             for lane in range(L):
@@ -646,7 +644,6 @@ def work_arrays(n: int, nv: int, nw: int, nu: int, lanes: int, n_pads: int) -> W
         np.zeros((n + 2 * P, lanes)),
         np.empty((n, lanes)),
         np.empty((n, lanes)) if lanes == 1 else np.empty((1, 1)),
-        np.zeros((n + 2 * P, lanes)) if lanes > 1 else np.empty((1, 1)),
         np.zeros((nw, n)),
         np.zeros(nw, np.int64),
         np.empty((nv, lanes)),

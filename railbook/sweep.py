@@ -161,7 +161,7 @@ def sweep(*args, **kwargs):
     group_size : int
         most cases sent to a worker at once (1: each case on its own, the finest resume
         granularity; the default 16: a worker's cases share their track's factorisation;
-        realisations run as lanes of one loop in full blocks of railbook.engine.LANE_BLOCK)
+        realisations run as lanes of one loop, in blocks of railbook.engine.lane_blocks)
 
     Returns
     -------

@@ -51,9 +51,24 @@ def test_lanes_refuse_cases_that_differ_in_more_than_their_rail():
         passage.run_lanes([a, b])
 
 
-def test_a_sweep_runs_full_blocks_of_lanes_and_the_rest_alone(monkeypatch):
-    # railbook.engine.run_group: realisations in full blocks of LANE_BLOCK as lanes, the rest
-    # one at a time; the records are the same either way (lanes are bit-identical)
+def test_lane_blocks_are_near_equal_and_small_ones_run_alone():
+    from railbook.engine import lane_blocks
+
+    assert lane_blocks(range(10), most=16, least=8) == [list(range(10))]
+    assert [len(b) for b in lane_blocks(range(17), most=16, least=8)] == [9, 8]
+    assert [len(b) for b in lane_blocks(range(33), most=16, least=8)] == [11, 11, 11]
+    assert lane_blocks(range(7), most=16, least=8) == [[i] for i in range(7)]
+    assert lane_blocks([], most=16, least=8) == []
+    # every index once, in order
+    for n in range(0, 60):
+        parts = lane_blocks(range(n), most=16, least=8)
+        assert [i for p in parts for i in p] == list(range(n))
+        assert all(len(p) == 1 or 8 <= len(p) <= 16 for p in parts)
+
+
+def test_a_sweep_runs_blocks_of_lanes_and_small_ones_alone(monkeypatch):
+    # railbook.engine.run_group: realisations in blocks of lane_blocks as lanes, blocks below
+    # LANE_MIN one at a time; the records are the same either way (lanes are bit-identical)
     from railbook import engine
 
     blocks = []
@@ -64,7 +79,8 @@ def test_a_sweep_runs_full_blocks_of_lanes_and_the_rest_alone(monkeypatch):
         return real(cases, *args, **kwargs)
 
     monkeypatch.setattr(passage, "run_lanes", counted)
-    monkeypatch.setattr(engine, "LANE_BLOCK", 2)
+    monkeypatch.setattr(engine, "MAX_LANES", 2)
+    monkeypatch.setattr(engine, "LANE_MIN", 2)
     kw = dict(model="quarter_bogie", profile="D1", speed=200.0, x_start=-5.0, x_end=5.0, run_in=0.0)
     cases = [make_case(**kw, seed=s) for s in (1, 2, 3, 4, 5)]
     records = engine.run_group(cases)
