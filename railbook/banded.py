@@ -385,18 +385,21 @@ def harmonic_response(kb, cb, mb, omegas, rhs, j):
     return out
 
 
-#: lanes free_step_lanes solves at once: a row of its work buffer holds LANE_WIDTH
-#: displacements, then LANE_WIDTH results, then LANE_WIDTH right-hand sides
+#: most lanes free_step_lanes solves at once (and so the time loop integrates): a row of its
+#: work buffer holds LANE_WIDTH displacements, then LANE_WIDTH right-hand sides, which the
+#: solve overwrites with its results
 LANE_WIDTH = 16
-_LANES_ROW = 3 * LANE_WIDTH
+_LANES_ROW = 2 * LANE_WIDTH
 # the buffer's offsets as unsigned constants (free_step_lanes): rows 1..8 apart, and its parts
 _U = np.uint64
 _O1, _O2, _O3, _O4, _O5, _O6, _O7, _O8 = (_U(k * _LANES_ROW) for k in range(1, 9))
-_X_PART, _R_PART = _U(LANE_WIDTH), _U(2 * LANE_WIDTH)
+_X_PART = _U(LANE_WIDTH)
 
 
 def lanes_buffer(n: int, lanes: int) -> np.ndarray:
     """The work buffer of :func:`free_step_lanes` for n DOFs (zeros: its padding rows stay so)."""
+    if lanes > LANE_WIDTH:
+        raise ValueError(f"lanes = {lanes} is not allowed; at most LANE_WIDTH = {LANE_WIDTH} at once")
     return np.zeros((n + 2 * PAD, _LANES_ROW)) if lanes > 1 else np.zeros((1, 1))
 
 
@@ -407,14 +410,14 @@ def free_step_lanes(tag, Kr, LfT, LbT, U, Up, rex, Un, B):  # noqa: C901 - the t
 
     ``len(tag)`` is the bandwidth (a tuple: the terms below beyond it are compiled out).
     ``U``, ``Up`` and ``Un`` (n + 2 PAD, L) padded with PAD rows of zeros on either side,
-    ``rex`` (n, L): lane l of every array is one independent system (a realisation); ``B``
-    the work buffer (:func:`lanes_buffer`). Each lane's row is one expression of the
+    ``rex`` (n, L), L <= LANE_WIDTH: lane l of every array is one independent system (a
+    realisation); ``B`` the work buffer (:func:`lanes_buffer`). Each lane's row is one expression of the
     operations free_step makes, in the same order (a term with a zero of the padding
     subtracts an exact zero), and so is ``Un``'s of the time loop's, so every lane's result
     is bit-identical to that of free_step and the loop on that lane alone.
 
-    The lanes run LANE_WIDTH at a time through ``B``, whose row holds a block's
-    displacements, results and right-hand sides side by side: every term of a row is then
+    The lanes run through ``B``, whose row holds their displacements and right-hand sides
+    (then results) side by side: every term of a row is then
     one array at a distance known when compiling, and the indices are unsigned (no test for
     negative ones), so the loop over the lanes vectorises without a test per row of whether
     the arrays overlap (LLVM's, which cost more than the row's arithmetic: 16 lanes of a
@@ -422,114 +425,110 @@ def free_step_lanes(tag, Kr, LfT, LbT, U, Up, rex, Un, B):  # noqa: C901 - the t
     """
     bw = len(tag)
     n = Kr.shape[0]
-    L = U.shape[1]
+    nb = _U(U.shape[1])
     Bf = B.reshape(B.size)
-    for blk in range((L + LANE_WIDTH - 1) // LANE_WIDTH):
-        first = blk * LANE_WIDTH
-        nb = _U(min(LANE_WIDTH, L - first))
-        f0 = _U(first)
-        for i in range(n):
-            q0 = _U((PAD + i) * _LANES_ROW)
-            ur, rr = U[PAD + i], rex[i]
-            for lane in range(nb):
-                Bf[q0 + lane] = ur[f0 + lane]
-                Bf[q0 + _R_PART + lane] = rr[f0 + lane]
-        for i in range(n):
-            q0 = _U((PAD + i) * _LANES_ROW)
-            kr, lf = Kr[i], LfT[i]
-            k0, km1, kp1, l0, l1 = kr[bw], kr[bw - 1], kr[bw + 1], lf[0], lf[1]
-            km2 = kp2 = km3 = kp3 = km4 = kp4 = km5 = kp5 = km6 = kp6 = km7 = kp7 = km8 = kp8 = 0.0
-            l2 = l3 = l4 = l5 = l6 = l7 = l8 = 0.0
-            if bw >= 2:
-                km2, kp2, l2 = kr[bw - 2], kr[bw + 2], lf[2]
-            if bw >= 3:
-                km3, kp3, l3 = kr[bw - 3], kr[bw + 3], lf[3]
-            if bw >= 4:
-                km4, kp4, l4 = kr[bw - 4], kr[bw + 4], lf[4]
-            if bw >= 5:
-                km5, kp5, l5 = kr[bw - 5], kr[bw + 5], lf[5]
-            if bw >= 6:
-                km6, kp6, l6 = kr[bw - 6], kr[bw + 6], lf[6]
-            if bw >= 7:
-                km7, kp7, l7 = kr[bw - 7], kr[bw + 7], lf[7]
+    for i in range(n):
+        q0 = _U((PAD + i) * _LANES_ROW)
+        ur, rr = U[PAD + i], rex[i]
+        for lane in range(nb):
+            Bf[q0 + lane] = ur[lane]
+            Bf[q0 + _X_PART + lane] = rr[lane]
+    for i in range(n):
+        q0 = _U((PAD + i) * _LANES_ROW)
+        kr, lf = Kr[i], LfT[i]
+        k0, km1, kp1, l0, l1 = kr[bw], kr[bw - 1], kr[bw + 1], lf[0], lf[1]
+        km2 = kp2 = km3 = kp3 = km4 = kp4 = km5 = kp5 = km6 = kp6 = km7 = kp7 = km8 = kp8 = 0.0
+        l2 = l3 = l4 = l5 = l6 = l7 = l8 = 0.0
+        if bw >= 2:
+            km2, kp2, l2 = kr[bw - 2], kr[bw + 2], lf[2]
+        if bw >= 3:
+            km3, kp3, l3 = kr[bw - 3], kr[bw + 3], lf[3]
+        if bw >= 4:
+            km4, kp4, l4 = kr[bw - 4], kr[bw + 4], lf[4]
+        if bw >= 5:
+            km5, kp5, l5 = kr[bw - 5], kr[bw + 5], lf[5]
+        if bw >= 6:
+            km6, kp6, l6 = kr[bw - 6], kr[bw + 6], lf[6]
+        if bw >= 7:
+            km7, kp7, l7 = kr[bw - 7], kr[bw + 7], lf[7]
+        if bw >= 8:
+            km8, kp8, l8 = kr[bw - 8], kr[bw + 8], lf[8]
+        for lane in range(nb):
+            q = q0 + lane
+            a = k0 * Bf[q]
             if bw >= 8:
-                km8, kp8, l8 = kr[bw - 8], kr[bw + 8], lf[8]
-            for lane in range(nb):
-                q = q0 + lane
-                a = k0 * Bf[q]
-                if bw >= 8:
-                    a += km8 * Bf[q - _O8] + kp8 * Bf[q + _O8]
-                if bw >= 7:
-                    a += km7 * Bf[q - _O7] + kp7 * Bf[q + _O7]
-                if bw >= 6:
-                    a += km6 * Bf[q - _O6] + kp6 * Bf[q + _O6]
-                if bw >= 5:
-                    a += km5 * Bf[q - _O5] + kp5 * Bf[q + _O5]
-                if bw >= 4:
-                    a += km4 * Bf[q - _O4] + kp4 * Bf[q + _O4]
-                if bw >= 3:
-                    a += km3 * Bf[q - _O3] + kp3 * Bf[q + _O3]
-                if bw >= 2:
-                    a += km2 * Bf[q - _O2] + kp2 * Bf[q + _O2]
-                a += km1 * Bf[q - _O1] + kp1 * Bf[q + _O1]
-                v = (4.0 * a + Bf[q + _R_PART]) * l0
-                qx = q + _X_PART
-                if bw >= 8:
-                    v -= l8 * Bf[qx - _O8]
-                if bw >= 7:
-                    v -= l7 * Bf[qx - _O7]
-                if bw >= 6:
-                    v -= l6 * Bf[qx - _O6]
-                if bw >= 5:
-                    v -= l5 * Bf[qx - _O5]
-                if bw >= 4:
-                    v -= l4 * Bf[qx - _O4]
-                if bw >= 3:
-                    v -= l3 * Bf[qx - _O3]
-                if bw >= 2:
-                    v -= l2 * Bf[qx - _O2]
-                v -= l1 * Bf[qx - _O1]
-                Bf[qx] = v
-        for i in range(n - 1, -1, -1):
-            q0 = _U((PAD + i) * _LANES_ROW) + _X_PART
-            lb = LbT[i]
-            b0, b1 = lb[0], lb[1]
-            b2 = b3 = b4 = b5 = b6 = b7 = b8 = 0.0
-            if bw >= 2:
-                b2 = lb[2]
-            if bw >= 3:
-                b3 = lb[3]
-            if bw >= 4:
-                b4 = lb[4]
-            if bw >= 5:
-                b5 = lb[5]
-            if bw >= 6:
-                b6 = lb[6]
+                a += km8 * Bf[q - _O8] + kp8 * Bf[q + _O8]
             if bw >= 7:
-                b7 = lb[7]
+                a += km7 * Bf[q - _O7] + kp7 * Bf[q + _O7]
+            if bw >= 6:
+                a += km6 * Bf[q - _O6] + kp6 * Bf[q + _O6]
+            if bw >= 5:
+                a += km5 * Bf[q - _O5] + kp5 * Bf[q + _O5]
+            if bw >= 4:
+                a += km4 * Bf[q - _O4] + kp4 * Bf[q + _O4]
+            if bw >= 3:
+                a += km3 * Bf[q - _O3] + kp3 * Bf[q + _O3]
+            if bw >= 2:
+                a += km2 * Bf[q - _O2] + kp2 * Bf[q + _O2]
+            a += km1 * Bf[q - _O1] + kp1 * Bf[q + _O1]
+            v = (4.0 * a + Bf[q + _X_PART]) * l0
+            qx = q + _X_PART
             if bw >= 8:
-                b8 = lb[8]
-            for lane in range(nb):
-                q = q0 + lane
-                v = Bf[q] * b0
-                if bw >= 8:
-                    v -= b8 * Bf[q + _O8]
-                if bw >= 7:
-                    v -= b7 * Bf[q + _O7]
-                if bw >= 6:
-                    v -= b6 * Bf[q + _O6]
-                if bw >= 5:
-                    v -= b5 * Bf[q + _O5]
-                if bw >= 4:
-                    v -= b4 * Bf[q + _O4]
-                if bw >= 3:
-                    v -= b3 * Bf[q + _O3]
-                if bw >= 2:
-                    v -= b2 * Bf[q + _O2]
-                v -= b1 * Bf[q + _O1]
-                Bf[q] = v
-        for i in range(n):
-            q0 = _U((PAD + i) * _LANES_ROW)
-            upr, unr = Up[PAD + i], Un[PAD + i]
-            for lane in range(nb):
-                unr[f0 + lane] = 2.0 * Bf[q0 + lane] - upr[f0 + lane] - Bf[q0 + _X_PART + lane]
+                v -= l8 * Bf[qx - _O8]
+            if bw >= 7:
+                v -= l7 * Bf[qx - _O7]
+            if bw >= 6:
+                v -= l6 * Bf[qx - _O6]
+            if bw >= 5:
+                v -= l5 * Bf[qx - _O5]
+            if bw >= 4:
+                v -= l4 * Bf[qx - _O4]
+            if bw >= 3:
+                v -= l3 * Bf[qx - _O3]
+            if bw >= 2:
+                v -= l2 * Bf[qx - _O2]
+            v -= l1 * Bf[qx - _O1]
+            Bf[qx] = v
+    for i in range(n - 1, -1, -1):
+        q0 = _U((PAD + i) * _LANES_ROW) + _X_PART
+        lb = LbT[i]
+        b0, b1 = lb[0], lb[1]
+        b2 = b3 = b4 = b5 = b6 = b7 = b8 = 0.0
+        if bw >= 2:
+            b2 = lb[2]
+        if bw >= 3:
+            b3 = lb[3]
+        if bw >= 4:
+            b4 = lb[4]
+        if bw >= 5:
+            b5 = lb[5]
+        if bw >= 6:
+            b6 = lb[6]
+        if bw >= 7:
+            b7 = lb[7]
+        if bw >= 8:
+            b8 = lb[8]
+        for lane in range(nb):
+            q = q0 + lane
+            v = Bf[q] * b0
+            if bw >= 8:
+                v -= b8 * Bf[q + _O8]
+            if bw >= 7:
+                v -= b7 * Bf[q + _O7]
+            if bw >= 6:
+                v -= b6 * Bf[q + _O6]
+            if bw >= 5:
+                v -= b5 * Bf[q + _O5]
+            if bw >= 4:
+                v -= b4 * Bf[q + _O4]
+            if bw >= 3:
+                v -= b3 * Bf[q + _O3]
+            if bw >= 2:
+                v -= b2 * Bf[q + _O2]
+            v -= b1 * Bf[q + _O1]
+            Bf[q] = v
+    for i in range(n):
+        q0 = _U((PAD + i) * _LANES_ROW)
+        upr, unr = Up[PAD + i], Un[PAD + i]
+        for lane in range(nb):
+            unr[lane] = 2.0 * Bf[q0 + lane] - upr[lane] - Bf[q0 + _X_PART + lane]

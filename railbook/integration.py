@@ -258,7 +258,7 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                     r[top, lane] += g
                     if bot >= 0:
                         r[bot, lane] -= g
-        if L == 1:
+        if len(ltag):
             banded.free_step(
                 trk.tag, trk.Kr, trk.LfT, trk.LbT, U.reshape(U.shape[0]), r.reshape(n), x.reshape(n)
             )
@@ -640,6 +640,7 @@ def work_arrays(n: int, nv: int, nw: int, nu: int, lanes: int, n_pads: int) -> W
     """The loop's scratch arrays (railbook.integration.Work)."""
     P = banded.PAD
     m = nw + nu
+    B = banded.lanes_buffer(n, lanes)
     return Work(
         np.zeros((n + 2 * P, lanes)),
         np.empty((n, lanes)),
@@ -653,19 +654,27 @@ def work_arrays(n: int, nv: int, nw: int, nu: int, lanes: int, n_pads: int) -> W
         np.empty(m),
         np.empty(m),
         np.empty(max(nu, 1)),
-        banded.lanes_buffer(n, lanes),
+        B,
         np.empty((3, n_pads, lanes)),
     )
 
 
 def outputs(lanes: int, nw: int, ns1: int, n_monitored: int, n_pads: int) -> Outputs:
-    """Output arrays of a passage of ``ns1`` steps (column 0: the static start)."""
+    """Output arrays of a passage of ``ns1`` steps (column 0: the static start), indexed as
+    Outputs says (lane first). The time histories are held with the lanes innermost and seen
+    through a view: a step's lanes lie side by side, where the loop writes them (lane first,
+    each lane's history was a stream of its own: 16 lanes, 16 streams per output, and the
+    outputs took 14 % of a lane's cycles against 0.7 % of a passage's alone)."""
+
+    def history(*shape):
+        return np.moveaxis(np.zeros((*shape, lanes)), -1, 0)
+
     return Outputs(
-        np.zeros((lanes, nw, ns1)),
-        np.zeros((lanes, nw, ns1)),
-        np.zeros((lanes, n_monitored, ns1)),
-        np.zeros((lanes, ns1)),
-        np.zeros((lanes, nw, ns1)),
+        history(nw, ns1),
+        history(nw, ns1),
+        history(n_monitored, ns1),
+        history(ns1),
+        history(nw, ns1),
         np.full((lanes, n_pads), -np.inf),
         np.full((lanes, n_pads), -np.inf),
         np.full((lanes, n_pads), -np.inf),

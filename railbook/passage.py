@@ -15,8 +15,8 @@ import time as _time
 
 import numpy as np
 
+from . import banded, integration
 from . import contact as _contact
-from . import integration
 from . import options as _options
 from .base.defaults import ELEMENTS_PER_BAY, N_PADS, RAMP_LENGTH
 from .case import Case, make_case
@@ -83,7 +83,8 @@ def run_lanes(cases, t_wall: float | None = None) -> list:
     sampled profile), integrated together in one loop, one lane each; their Datasets.
 
     Each lane's arithmetic is the one of its passage alone, so the results are identical to
-    running the cases one by one.
+    running the cases one by one. More than railbook.banded.LANE_WIDTH cases run in loops of
+    at most that many.
 
     Parameters
     ----------
@@ -98,6 +99,9 @@ def run_lanes(cases, t_wall: float | None = None) -> list:
     cases = list(cases)
     if len(cases) > 1 and len({lane_key(c) for c in cases}) != 1:
         raise ValueError("cases = [...] is not allowed; lanes must differ only in their rail (seed, profile)")
+    if len(cases) > banded.LANE_WIDTH:  # the loop integrates at most LANE_WIDTH lanes at once
+        w = banded.LANE_WIDTH
+        return [ds for j in range(0, len(cases), w) for ds in run_lanes(cases[j : j + w], t_wall)]
     case = cases[0]
     vm = case.vehicle_model()
     t, xw = wheel_positions(case, vm.wheel_offsets)

@@ -87,3 +87,26 @@ def test_a_sweep_runs_blocks_of_lanes_and_small_ones_alone(monkeypatch):
     assert blocks == [2, 2, 1]
     for case, rec in zip(cases, records):
         assert rec == engine.run_case(case)
+
+
+def test_more_lanes_than_a_loop_holds_run_in_loops_of_lane_width():
+    # railbook.passage.run_lanes: 18 realisations run as 16 + 2 lanes, each as alone
+    from railbook import banded
+
+    kw = dict(model="quarter_bogie", profile="D1", speed=200.0, x_start=-5.0, x_end=5.0, run_in=0.0)
+    cases = [make_case(**kw, seed=s) for s in range(1, banded.LANE_WIDTH + 3)]
+    together = passage.run_lanes(cases)
+    assert len(together) == len(cases)
+    for case, ds in zip(cases[::8] + cases[-1:], together[::8] + together[-1:]):
+        alone = passage.run(case)
+        np.testing.assert_array_equal(ds["contact_force"].values, alone["contact_force"].values)
+        np.testing.assert_array_equal(
+            ds["max_support_force_along_track"].values, alone["max_support_force_along_track"].values
+        )
+
+
+def test_the_lanes_buffer_refuses_more_lanes_than_it_holds():
+    from railbook import banded
+
+    with pytest.raises(ValueError, match="lanes = 17 is not allowed"):
+        banded.lanes_buffer(10, banded.LANE_WIDTH + 1)
