@@ -27,8 +27,10 @@ few degrees of freedom per car) keeps Newmark's displacement form.
 
 **Lanes.** Every state array has a last dimension of lanes: independent passages that share
 the track, vehicle, speed and so every matrix and influence column, but not their
-irregularity (realisations of one case). The banded solve runs over the lanes innermost
-(railbook.banded.free_step_lanes, vectorised), each lane's arithmetic the same as alone.
+irregularity (realisations of one case), at most railbook.banded.LANE_WIDTH of them. The
+banded solve runs over the lanes innermost through a buffer of its own
+(railbook.banded.free_step_lanes, vectorised), and so do the envelopes of the pads; the time
+histories are held with the lanes innermost. Each lane's arithmetic is the same as alone.
 
 **Voids.** A support with a gap g > 0 has its spring k and damper c out of K and C; its
 force is a unilateral contact: P = 0 while the compression Delta (top minus bottom DOF) is
