@@ -88,8 +88,9 @@ MAX_LANES = 16
 #: systems, the static start, the wheels' influence columns) and the vectorised loops over
 #: them (railbook.banded.free_step_lanes, the envelopes); the rest of the step runs lane by
 #: lane. On the 2-core machine (ballast, D2, 360 km/h, with the run-in, on windows), a lane
-#: costs 1.44, 0.95, 0.53, 0.54 and 0.43x a passage alone in blocks of 2, 4, 8, 10 and 16
-LANE_MIN = 8
+#: costs 1.54, 1.27, 0.73, 0.69, 0.51, 0.48 and 0.32x a passage alone in blocks of 2, 3, 4,
+#: 5, 8, 10 and 16
+LANE_MIN = 4
 
 
 def lane_blocks(idx, most=None, least=None) -> list:
