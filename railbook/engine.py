@@ -30,6 +30,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
+from .banded import LANE_WIDTH
 from .base import checks
 from .base.processes import available_cores, process_pool
 from .case import Case, make_case
@@ -79,8 +80,8 @@ def summarise(ds, case: Case) -> dict:
 
 
 #: most cases sent to a worker at once (the default group_size): those of a group share
-#: their track model's factorisation
-MAX_LANES = 16
+#: their track model's factorisation; also the most realisations run as lanes of one loop
+MAX_LANES = LANE_WIDTH
 #: fewest realisations a sweep integrates together as lanes of one loop
 #: (railbook.passage.run_lanes, bit-identical to one at a time): a worker's realisations run in
 #: blocks of at most MAX_LANES, as equal in size as they can be, and a block smaller than

@@ -230,10 +230,7 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                     g -= trk.ucols[q2, ib]
                 cm[nw + q, nw + q2] = g
     env, po = wk.env, ch.pad_offset
-    for k in range(3):
-        for p in range(npad):
-            for lane in range(L):
-                env[k, p, lane] = -np.inf
+    env[:] = -np.inf
     for s in range(ch.s0 + 1, ch.s1 + 1):
         # free track: u_free = 2 u - u_prev - K_eff^-1 (4 K u + 4/dt C (u - u_prev) - 2 f[n] - f[n-1])
         for i in range(n):
