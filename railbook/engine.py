@@ -35,7 +35,7 @@ from .base import checks
 from .base.processes import available_cores, process_pool
 from .case import Case, make_case
 from .passage import run as run_passage
-from .results import SUMMARY, daf, meta
+from .results import SUMMARY, daf_values, meta
 
 #: the record's arrays and the dimension each runs along
 ARRAYS = {
@@ -73,9 +73,9 @@ def sleeper_x(case: Case) -> np.ndarray:
 def summarise(ds, case: Case) -> dict:
     """A passage's record: ``values`` (SUMMARY), ``arrays`` (ARRAYS) and ``sleeper0``, the
     index of its first sleeper."""
-    d = daf(ds)
-    values = {k: float(d[k]) for k in SUMMARY}
-    arrays = {k: (d if along == "wheel" else ds)[k].values.tolist() for k, along in ARRAYS.items()}
+    values, per_wheel, _ = daf_values(ds)
+    values = {k: float(values[k]) for k in SUMMARY}
+    arrays = {k: (per_wheel[k] if along == "wheel" else ds[k].values).tolist() for k, along in ARRAYS.items()}
     return {"values": values, "arrays": arrays, "sleeper0": int(sleeper_index(case)[0])}
 
 
@@ -153,6 +153,33 @@ def _groups(todo, group_size: int) -> list:
                     singles.append(items[part[0]])
         groups += [singles[i : i + group_size] for i in range(0, len(singles), group_size)]
     return groups
+
+
+def _rails(group) -> tuple:
+    """The rails a group's passages run on (profile, seed, psd of each), as a sorted tuple."""
+    return tuple(sorted({(c.profile, c.seed, c.psd) for _, _, c in group}, key=repr))
+
+
+def schedule(groups) -> list:
+    """The order the groups are sent to the workers in: the costliest first (railbook.engine.
+    cost), but the groups that run on the same rails (the same realisations at other speeds
+    or on other tracks) one after another, the costliest of those first.
+
+    A worker keeps the random profiles it has computed (railbook.passage._random_profile, the
+    last 32), so that its groups on the same rails compute each profile once: the profile's
+    synthesis (an FFT of 2^20 points for the paper's D2) costs about as much as a lane's
+    passage. Sent by cost alone, the blocks of the same seeds at 9 speeds were sent far apart
+    and each computed its profiles anew. The order changes no result.
+    """
+    families = {}
+    for g in groups:
+        families.setdefault(_rails(g), []).append(g)
+
+    def total(g):
+        return sum(cost(item[2]) for item in g)
+
+    ordered = sorted(families.values(), key=lambda gs: -sum(map(total, gs)))
+    return [g for gs in ordered for g in sorted(gs, key=lambda g: -total(g))]
 
 
 def group_key(case: Case) -> tuple:
@@ -394,8 +421,7 @@ def _run(grid, store, executor, workers, progress, group_size, stop):
                 store.put(key, case, rec, idx)
         bar.step()
 
-    groups = _groups(todo, int(group_size))
-    groups.sort(key=lambda g: -sum(cost(item[2]) for item in g))
+    groups = schedule(_groups(todo, int(group_size)))
     if todo and executor is None and (workers == 1 or len(groups) == 1):
         for g in groups:  # in this process, each group kept as soon as it is done
             if stop is not None and stop.is_set():

@@ -197,6 +197,12 @@ def grid_spacing(band, dx: float) -> float:
     return P / 2 ** math.ceil(math.log2(P / dx) - 1e-12)
 
 
+def half_samples(length: float, h: float) -> int:
+    """n: a profile of ``length`` [m] sampled every ``h`` [m] (:func:`grid_spacing`) has the
+    samples x = k h, k = -n..n (:func:`irregularity`)."""
+    return int(math.ceil(0.5 * length / h - 1e-9))
+
+
 def _evaluate(band, seed, psd, k, h, driver=""):
     """r(x) of the realisation (band, seed, psd) at x = k h, h = PERIOD / 2^m, by one FFT;
     ``driver`` names the argument that sets h in a size refusal."""
@@ -300,7 +306,7 @@ def irregularity(band="D1", seed=1, length=None, psd="claus_schiehlen", dx=None,
     else:
         driver = f"dx = {dx!r} m"
     h = grid_spacing(band, float(h))
-    n = int(math.ceil(0.5 * L / h - 1e-9))
+    n = half_samples(L, h)
     from .base import limits
 
     limits.check_memory(

@@ -18,9 +18,9 @@ import numpy as np
 from . import banded, integration
 from . import contact as _contact
 from . import options as _options
-from .base.defaults import ELEMENTS_PER_BAY, N_PADS, RAMP_LENGTH
+from .base.defaults import ELEMENTS_PER_BAY, N_PADS, RAMP_LENGTH, SAMPLES_PER_WAVELENGTH
 from .case import Case, make_case
-from .irregularity import DEFAULT_LENGTH
+from .irregularity import DEFAULT_LENGTH, PERIOD, band_limits, grid_spacing, half_samples
 from .irregularity import irregularity as make_irregularity
 from .line import Line
 from .parameter_files import load_track, load_vehicle
@@ -34,9 +34,35 @@ from .track import TrackModel, check_elements_per_bay, track_model
 TRAJECTORY_SPACING = 1e-3
 
 
-@functools.lru_cache(maxsize=32)
 def _random_profile(band, seed, psd, length=None):
-    r = make_irregularity(band=band, seed=seed, psd=psd, length=length)
+    """(x, r) [m]: the realisation (band, seed, psd) over ``length`` [m] (None:
+    DEFAULT_LENGTH), sampled as railbook.irregularity samples it.
+
+    They are the middle samples of the same realisation over a longer span (twice
+    DEFAULT_LENGTH times a power of 2, at most PERIOD / 2), kept for reuse (:func:`_random_span`): a
+    realisation is one function of x, sampled at x = k h whatever its length, so the samples
+    of ``length`` alone are bit for bit these. The passages of one realisation at several
+    speeds, whose run-ins make them several lengths, compute its FFT once.
+    """
+    L = DEFAULT_LENGTH if length is None else float(length)
+    doublings = max(0, math.ceil(math.log2(L / (2 * DEFAULT_LENGTH)) - 1e-12))
+    span = min(2 * DEFAULT_LENGTH * 2**doublings, PERIOD / 2)
+    try:
+        if L > span:
+            raise ValueError("longer than any span")
+        x, r = _random_span(band, seed, psd, span)
+    except ValueError:  # refused (its length, or its amplitude over the span): the length alone
+        p = make_irregularity(band=band, seed=seed, psd=psd, length=length)
+        return p["x"].values, p.values
+    h = grid_spacing(band, band_limits(band)[0] / SAMPLES_PER_WAVELENGTH)
+    n, m = (len(x) - 1) // 2, half_samples(L, h)
+    return x[n - m : n + m + 1], r[n - m : n + m + 1]
+
+
+@functools.lru_cache(maxsize=32)
+def _random_span(band, seed, psd, span):
+    """(x, r) [m] of a realisation over ``span`` [m] (railbook.irregularity), the last 32 kept."""
+    r = make_irregularity(band=band, seed=seed, psd=psd, length=span)
     return r["x"].values, r.values
 
 

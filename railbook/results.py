@@ -265,13 +265,33 @@ def daf(ds, window: float = DAF_WINDOW):
         or window <= 0
     ):
         raise ValueError(f"window = {window!r} m is not allowed; it must be a number > 0 [m]")
+    values, per_wheel, along = daf_values(ds, window)
+    out = xr.Dataset(
+        {k: var(k, (), v) for k, v in values.items()},
+        coords={k: ds.coords[k] for k in LABELS if k in ds.coords},
+    )
+    for k, v in per_wheel.items():
+        out[k] = var(k, ("wheel",), v)
+    for k, v in along.items():
+        out[k] = var(k, ("sleeper",), v)
+    if along:
+        out = out.assign_coords(x_sleeper=ds["x_sleeper"])
+    out = out.assign_coords(wheel=ds["wheel"])
+    out.attrs = {k: ds.attrs[k] for k in ("track", "model", "speed", "profile", "seed", "contact")}
+    return out
+
+
+def daf_values(ds, window: float = DAF_WINDOW):
+    """The numbers of :func:`daf` as numpy: (values, per wheel, along the track), dicts of
+    floats [-] or [N], [s] and of arrays over wheel and sleeper; ``ds`` a passage's Dataset,
+    ``window`` [m] checked (railbook.engine.summarise, which needs no Dataset of them)."""
     a = ds.attrs
     if "daf_window_start" in a:  # a line: from the end of the ramp-in to the end
-        x = ds["x_wheel"]
-        inside = (x >= x.isel(time=0) + float(a["daf_window_start"])) & (x <= x.isel(time=-1))
+        x = ds["x_wheel"].values
+        inside = (x >= x[:, :1] + float(a["daf_window_start"])) & (x <= x[:, -1:])
     else:
-        inside = np.abs(ds["x_wheel"]) <= window
-    if not bool(inside.any("time").all()):
+        inside = np.abs(ds["x_wheel"].values) <= window
+    if not bool(inside.any(axis=1).all()):
         raise ValueError(
             f"window = {window!r} m is not allowed: not every wheel is within it during the passage"
         )
@@ -281,12 +301,12 @@ def daf(ds, window: float = DAF_WINDOW):
     else:
         f0 = np.full(ds.sizes["wheel"], a["static_contact_force"])
         p0 = np.full(ds.sizes["wheel"], a["static_primary_suspension_force"])
-    cf = ds["contact_force"].where(inside).values
-    pf = ds["primary_suspension_force"].where(inside).values
+    cf = np.where(inside, ds["contact_force"].values, np.nan)
+    pf = np.where(inside, ds["primary_suspension_force"].values, np.nan)
     with np.errstate(invalid="ignore"):
         f_wheel = np.nanmax(cf, axis=1)
         p_wheel = np.nanmax(pf, axis=1)
-    pad_max = float(ds["pad_force"].max())
+    pad_max = float(np.nanmax(ds["pad_force"].values))
     if "static_pad_force_along_track" in ds.data_vars:  # railbook >= 0.3: the train's statics
         centre = int(
             np.argmin(np.abs(ds["x_sleeper"].values - float(ds["x_pad"].values[ds.sizes["pad"] // 2])))
@@ -303,22 +323,13 @@ def daf(ds, window: float = DAF_WINDOW):
         "min_contact_force": float(np.nanmin(cf)),
         "max_pad_force": pad_max,
         "max_primary_suspension_force": float(np.nanmax(p_wheel)),
-        "contact_loss_time": float(ds["contact_loss_time"].max()),
+        "contact_loss_time": float(np.nanmax(ds["contact_loss_time"].values)),
     }
-    out = xr.Dataset(
-        {k: var(k, (), v) for k, v in values.items()},
-        coords={k: ds.coords[k] for k in LABELS if k in ds.coords},
-    )
-    out["daf_contact_per_wheel"] = var("daf_contact_per_wheel", ("wheel",), f_wheel / f0)
-    out["daf_primary_per_wheel"] = var("daf_primary_per_wheel", ("wheel",), p_wheel / p0)
+    per_wheel = {"daf_contact_per_wheel": f_wheel / f0, "daf_primary_per_wheel": p_wheel / p0}
+    along = {}
     if "static_pad_force_along_track" in ds.data_vars:
         for what in ("pad", "support"):
-            out[f"daf_{what}_along_track"] = var(
-                f"daf_{what}_along_track",
-                ("sleeper",),
-                ds[f"max_{what}_force_along_track"].values / ds[f"static_{what}_force_along_track"].values,
+            along[f"daf_{what}_along_track"] = (
+                ds[f"max_{what}_force_along_track"].values / ds[f"static_{what}_force_along_track"].values
             )
-        out = out.assign_coords(x_sleeper=ds["x_sleeper"])
-    out = out.assign_coords(wheel=ds["wheel"])
-    out.attrs = {k: a[k] for k in ("track", "model", "speed", "profile", "seed", "contact")}
-    return out
+    return values, per_wheel, along

@@ -110,3 +110,35 @@ def test_the_lanes_buffer_refuses_more_lanes_than_it_holds():
 
     with pytest.raises(ValueError, match="lanes = 17 is not allowed"):
         banded.lanes_buffer(10, banded.LANE_WIDTH + 1)
+
+
+def test_a_sweep_sends_the_blocks_of_the_same_rails_one_after_another():
+    # railbook.engine.schedule: the costliest first, but the blocks of the same seeds at other
+    # speeds next to each other (a worker then computes each profile once)
+    from railbook import engine
+
+    kw = dict(model="quarter_bogie", profile="D1", x_start=-5.0, x_end=5.0, run_in=0.0)
+    groups = [
+        [((0,), "k", make_case(**kw, speed=v, seed=s)) for s in seeds]
+        for v in (200.0, 300.0, 250.0)
+        for seeds in ((1, 2, 3, 4), (5, 6, 7, 8))
+    ]
+    order = engine.schedule(groups)
+    assert sorted(map(id, order)) == sorted(map(id, groups))
+    rails = [tuple(c.seed for _, _, c in g) for g in order]
+    speeds = [g[0][2].speed for g in order]
+    assert rails == [(1, 2, 3, 4)] * 3 + [(5, 6, 7, 8)] * 3
+    assert speeds == [200.0, 250.0, 300.0] * 2  # within the same rails the slowest (costliest) first
+
+
+def test_a_random_profile_is_the_middle_of_its_longer_span():
+    # railbook.passage._random_profile slices a longer span it keeps: bit for bit the samples
+    # of the length alone (railbook.irregularity), whatever the length
+    for band in ("D1", "D2", (0.2, 10.0)):
+        for length in (None, 30.0, 119.5, 240.0, 241.0, 406.0, 2048.0):
+            x, r = passage._random_profile(band, 7, "claus_schiehlen", length)
+            alone = rb.irregularity(band=band, seed=7, length=length)
+            np.testing.assert_array_equal(x, alone["x"].values)
+            np.testing.assert_array_equal(r, alone.values)
+    with pytest.raises(ValueError, match="length = 3000.0 is not allowed"):
+        passage._random_profile("D1", 1, "claus_schiehlen", 3000.0)
