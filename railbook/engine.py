@@ -10,8 +10,8 @@ One engine serves :func:`railbook.sweep`, the explorer's sweep view and the note
   addressed by the cases' places in the grid, written by regions as they finish; or any
   object with the interface :func:`run` describes), on any
   ``concurrent.futures.Executor`` (default: a local process pool whose workers die with this
-  process), cases that share a factorisation together on one worker, the longest first;
-  identical cases (a smooth rail, any seed) run once; progress on stderr or to a callback;
+  process), cases that share a factorisation together on one worker, the longest first,
+  those on the same rails one after another (:func:`schedule`); identical cases (a smooth rail, any seed) run once; progress on stderr or to a callback;
 - each case is reduced to its record (:func:`summarise`): the amplification factors and
   extremes (:data:`SUMMARY`), the per-wheel DAFs and the envelopes along the track
   (:data:`ARRAYS`); the grid's records become one xarray Dataset, dims the grid's dimensions

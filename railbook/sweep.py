@@ -120,8 +120,9 @@ def sweep(*args, **kwargs):
     Each case is the :class:`railbook.case.Case` that :func:`railbook.simulate` would run
     with the same arguments, so every value equals ``daf(simulate(...))`` of that case.
     Cases that share track, vehicle and speed run together on one worker (up to
-    ``group_size`` of them: one factorisation), the longest first. Every case is built and
-    checked before anything is computed.
+    ``group_size`` of them: one factorisation), the longest first, those on the same rails
+    (seeds) one after another, so that a worker computes each random profile once
+    (railbook.engine.schedule). Every case is built and checked before anything is computed.
 
     Parameters
     ----------
