@@ -11,7 +11,8 @@ One engine serves :func:`railbook.sweep`, the explorer's sweep view and the note
   object with the interface :func:`run` describes), on any
   ``concurrent.futures.Executor`` (default: a local process pool whose workers die with this
   process), cases that share a factorisation together on one worker, the longest first,
-  those on the same rails one after another (:func:`schedule`); identical cases (a smooth rail, any seed) run once; progress on stderr or to a callback;
+  those on the same rails one after another (:func:`schedule`); identical cases (a smooth
+  rail, any seed) run once; progress on stderr or to a callback;
 - each case is reduced to its record (:func:`summarise`): the amplification factors and
   extremes (:data:`SUMMARY`), the per-wheel DAFs and the envelopes along the track
   (:data:`ARRAYS`); the grid's records become one xarray Dataset, dims the grid's dimensions
@@ -161,11 +162,13 @@ def _rails(group) -> tuple:
 
 
 def schedule(groups) -> list:
-    """The order the groups are sent to the workers in: the costliest first (railbook.engine.
-    cost), but the groups that run on the same rails (the same realisations at other speeds
-    or on other tracks) one after another, the costliest of those first.
+    """The order the groups are sent to the workers in: the groups that run on the same rails
+    (the same realisations at other speeds or on other tracks) one after another, the
+    costliest of them first (railbook.engine.cost), and these families by their costliest
+    group, so that the costliest group of all goes first and the last ones are short (a
+    family of many cheap groups may still follow a costlier group alone).
 
-    A worker keeps the random profiles it has computed (railbook.passage._random_profile, the
+    A worker keeps the random profiles it has computed (railbook.passage._random_span, the
     last 32), so that its groups on the same rails compute each profile once: the profile's
     synthesis (an FFT of 2^20 points for the paper's D2) costs about as much as a lane's
     passage. Sent by cost alone, the blocks of the same seeds at 9 speeds were sent far apart
@@ -178,7 +181,7 @@ def schedule(groups) -> list:
     def total(g):
         return sum(cost(item[2]) for item in g)
 
-    ordered = sorted(families.values(), key=lambda gs: -sum(map(total, gs)))
+    ordered = sorted(families.values(), key=lambda gs: -max(map(total, gs)))
     return [g for gs in ordered for g in sorted(gs, key=lambda g: -total(g))]
 
 

@@ -18,6 +18,7 @@ import numpy as np
 from . import banded, integration
 from . import contact as _contact
 from . import options as _options
+from .base import checks
 from .base.defaults import ELEMENTS_PER_BAY, N_PADS, RAMP_LENGTH, SAMPLES_PER_WAVELENGTH
 from .case import Case, make_case
 from .irregularity import DEFAULT_LENGTH, PERIOD, band_limits, grid_spacing, half_samples
@@ -44,14 +45,16 @@ def _random_profile(band, seed, psd, length=None):
     of ``length`` alone are bit for bit these. The passages of one realisation at several
     speeds, whose run-ins make them several lengths, compute its FFT once.
     """
-    L = DEFAULT_LENGTH if length is None else float(length)
-    doublings = max(0, math.ceil(math.log2(L / (2 * DEFAULT_LENGTH)) - 1e-12))
-    span = min(2 * DEFAULT_LENGTH * 2**doublings, PERIOD / 2)
-    try:
-        if L > span:
-            raise ValueError("longer than any span")
-        x, r = _random_span(band, seed, psd, span)
-    except ValueError:  # refused (its length, or its amplitude over the span): the length alone
+    L = DEFAULT_LENGTH if length is None else length
+    x = None
+    if checks.is_number(L) and 0 < L <= PERIOD / 2:  # else irregularity's own refusal, below
+        L = float(L)
+        doublings = max(0, math.ceil(math.log2(L / (2 * DEFAULT_LENGTH)) - 1e-12))
+        try:
+            x, r = _random_span(band, seed, psd, min(2 * DEFAULT_LENGTH * 2**doublings, PERIOD / 2))
+        except ValueError:  # the span refused (its amplitude beyond the length): the length alone
+            x = None
+    if x is None:
         p = make_irregularity(band=band, seed=seed, psd=psd, length=length)
         return p["x"].values, p.values
     h = grid_spacing(band, band_limits(band)[0] / SAMPLES_PER_WAVELENGTH)
@@ -61,9 +64,13 @@ def _random_profile(band, seed, psd, length=None):
 
 @functools.lru_cache(maxsize=32)
 def _random_span(band, seed, psd, span):
-    """(x, r) [m] of a realisation over ``span`` [m] (railbook.irregularity), the last 32 kept."""
+    """(x, r) [m] of a realisation over ``span`` [m] (railbook.irregularity), the last 32 kept
+    (read-only: every passage of the realisation shares them)."""
     r = make_irregularity(band=band, seed=seed, psd=psd, length=span)
-    return r["x"].values, r.values
+    x, r = r["x"].values, r.values
+    x.setflags(write=False)
+    r.setflags(write=False)
+    return x, r
 
 
 @_options.passage_signature

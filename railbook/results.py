@@ -284,7 +284,8 @@ def daf(ds, window: float = DAF_WINDOW):
 def daf_values(ds, window: float = DAF_WINDOW):
     """The numbers of :func:`daf` as numpy: (values, per wheel, along the track), dicts of
     floats [-] or [N], [s] and of arrays over wheel and sleeper; ``ds`` a passage's Dataset,
-    ``window`` [m] checked (railbook.engine.summarise, which needs no Dataset of them)."""
+    ``window`` [m] a number > 0, as :func:`daf` checks them (railbook.engine.summarise, which
+    needs no Dataset of them, passes a passage's own and the default window)."""
     a = ds.attrs
     if "daf_window_start" in a:  # a line: from the end of the ramp-in to the end
         x = ds["x_wheel"].values

@@ -129,6 +129,13 @@ def test_a_sweep_sends_the_blocks_of_the_same_rails_one_after_another():
     speeds = [g[0][2].speed for g in order]
     assert rails == [(1, 2, 3, 4)] * 3 + [(5, 6, 7, 8)] * 3
     assert speeds == [200.0, 250.0, 300.0] * 2  # within the same rails the slowest (costliest) first
+    # families by their costliest group: one costly group alone goes before many cheap ones
+    alone = [((0,), "a", make_case(**kw, speed=100.0, seed=9))]
+    cheap = [[((i,), "b", make_case(**kw, speed=360.0, seed=2))] for i in range(4)]
+    assert engine.cost(alone[0][2]) > engine.cost(cheap[0][0][2]) * 3 / 2
+    assert sum(engine.cost(g[0][2]) for g in cheap) > engine.cost(alone[0][2])
+    assert engine.schedule(cheap + [alone])[0] is alone
+    assert engine.schedule([]) == []
 
 
 def test_a_random_profile_is_the_middle_of_its_longer_span():
@@ -140,5 +147,8 @@ def test_a_random_profile_is_the_middle_of_its_longer_span():
             alone = rb.irregularity(band=band, seed=7, length=length)
             np.testing.assert_array_equal(x, alone["x"].values)
             np.testing.assert_array_equal(r, alone.values)
-    with pytest.raises(ValueError, match="length = 3000.0 is not allowed"):
-        passage._random_profile("D1", 1, "claus_schiehlen", 3000.0)
+    x, r = passage._random_profile("D2", 7, "claus_schiehlen", 130.0)
+    assert not x.flags.writeable and not r.flags.writeable  # shared by the passages of the realisation
+    for bad in (3000.0, 0.0, -1.0, float("nan"), "100", True):  # irregularity's refusal, named
+        with pytest.raises(ValueError, match="length = .* is not allowed"):
+            passage._random_profile("D1", 1, "claus_schiehlen", bad)
