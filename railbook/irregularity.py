@@ -197,6 +197,12 @@ def grid_spacing(band, dx: float) -> float:
     return P / 2 ** math.ceil(math.log2(P / dx) - 1e-12)
 
 
+def default_spacing(band) -> float:
+    """[m] the sample spacing of a profile whose ``dx`` is not given (:func:`irregularity`):
+    :func:`grid_spacing` of the shortest wavelength / SAMPLES_PER_WAVELENGTH."""
+    return grid_spacing(band, band_limits(band)[0] / SAMPLES_PER_WAVELENGTH)
+
+
 def half_samples(length: float, h: float) -> int:
     """n: a profile of ``length`` [m] sampled every ``h`` [m] (:func:`grid_spacing`) has the
     samples x = k h, k = -n..n (:func:`irregularity`)."""

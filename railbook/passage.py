@@ -19,9 +19,9 @@ from . import banded, integration
 from . import contact as _contact
 from . import options as _options
 from .base import checks
-from .base.defaults import ELEMENTS_PER_BAY, N_PADS, RAMP_LENGTH, SAMPLES_PER_WAVELENGTH
+from .base.defaults import ELEMENTS_PER_BAY, N_PADS, RAMP_LENGTH
 from .case import Case, make_case
-from .irregularity import DEFAULT_LENGTH, PERIOD, band_limits, grid_spacing, half_samples
+from .irregularity import DEFAULT_LENGTH, PERIOD, default_spacing, half_samples
 from .irregularity import irregularity as make_irregularity
 from .line import Line
 from .parameter_files import load_track, load_vehicle
@@ -46,20 +46,18 @@ def _random_profile(band, seed, psd, length=None):
     speeds, whose run-ins make them several lengths, compute its FFT once.
     """
     L = DEFAULT_LENGTH if length is None else length
-    x = None
     if checks.is_number(L) and 0 < L <= PERIOD / 2:  # else irregularity's own refusal, below
         L = float(L)
         doublings = max(0, math.ceil(math.log2(L / (2 * DEFAULT_LENGTH)) - 1e-12))
         try:
             x, r = _random_span(band, seed, psd, min(2 * DEFAULT_LENGTH * 2**doublings, PERIOD / 2))
         except ValueError:  # the span refused (its amplitude beyond the length): the length alone
-            x = None
-    if x is None:
-        p = make_irregularity(band=band, seed=seed, psd=psd, length=length)
-        return p["x"].values, p.values
-    h = grid_spacing(band, band_limits(band)[0] / SAMPLES_PER_WAVELENGTH)
-    n, m = (len(x) - 1) // 2, half_samples(L, h)
-    return x[n - m : n + m + 1], r[n - m : n + m + 1]
+            pass
+        else:
+            n, m = (len(x) - 1) // 2, half_samples(L, default_spacing(band))
+            return x[n - m : n + m + 1], r[n - m : n + m + 1]
+    p = make_irregularity(band=band, seed=seed, psd=psd, length=length)
+    return p["x"].values, p.values
 
 
 @functools.lru_cache(maxsize=32)
