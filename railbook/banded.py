@@ -385,54 +385,188 @@ def harmonic_response(kb, cb, mb, omegas, rhs, j):
     return out
 
 
-#: most lanes free_step_lanes solves at once (and so the time loop integrates): a row of its
-#: work buffer holds LANE_WIDTH displacements, then LANE_WIDTH right-hand sides, which the
-#: solve overwrites with its results
+#: most lanes the lanes kernels solve at once (and so the time loop integrates): a row of their
+#: work buffer holds LANE_WIDTH displacements, then their changes over the last step, then
+#: LANE_WIDTH right-hand sides, which the solve overwrites with its results
 LANE_WIDTH = 16
-_LANES_ROW = 2 * LANE_WIDTH
-# the buffer's offsets as unsigned constants (free_step_lanes): rows 1..8 apart, and its parts
+_LANES_ROW = 3 * LANE_WIDTH
+# the buffer's offsets as unsigned constants (the lanes kernels): rows 1..8 apart, and its parts
 _U = np.uint64
 _O1, _O2, _O3, _O4, _O5, _O6, _O7, _O8 = (_U(k * _LANES_ROW) for k in range(1, 9))
-_X_PART = _U(LANE_WIDTH)
+_D_PART = _U(LANE_WIDTH)
+_X_PART = _U(2 * LANE_WIDTH)
+#: the buffer's column of lane 0's right-hand side (an int, for slicing: the time loop adds the
+#: loads of the wheels and voids there)
+X_COLUMN = 2 * LANE_WIDTH
 
 
-def lanes_buffer(n: int, lanes: int) -> np.ndarray:
-    """The work buffer of :func:`free_step_lanes` for n DOFs (zeros: its padding rows stay so)."""
-    if lanes > LANE_WIDTH:
-        raise ValueError(f"lanes = {lanes} is not allowed; at most LANE_WIDTH = {LANE_WIDTH} at once")
-    return np.zeros((n + 2 * PAD, _LANES_ROW)) if lanes > 1 else np.zeros((1, 1))
+#: the alignment [bytes] of the arrays whose rows the lanes run through: a cache line, and an
+#: AVX-512 vector, so that no vector of a row straddles two lines (numpy aligns to 16 bytes;
+#: 16 lanes of a ballast window, 22.7 ms a chunk aligned against 24-38 ms at the offsets
+#: numpy gives, same process)
+ALIGNMENT = 64
+
+
+def aligned_zeros(shape) -> np.ndarray:
+    """A C-contiguous float array of zeros whose first element is ALIGNMENT-aligned.
+
+    Parameters
+    ----------
+    shape : tuple of int
+
+    Examples
+    --------
+    >>> aligned_zeros((3, 16)).ctypes.data % ALIGNMENT
+    0
+    """
+    size = int(np.prod(shape))
+    raw = np.zeros(size + ALIGNMENT // 8)
+    k = (-raw.ctypes.data % ALIGNMENT) // 8  # numpy's float arrays are 8-byte aligned at least
+    return raw[k : k + size].reshape(shape)
+
+
+def aligned_copy(a) -> np.ndarray:
+    """An ALIGNMENT-aligned copy of a float array (:func:`aligned_zeros`)."""
+    b = aligned_zeros(np.shape(a))
+    b[...] = a
+    return b
+
+
+#: lanes a vector register holds (AVX-512: 8 doubles)
+VECTOR_LANES = 8
 
 
 @njit
-def free_step_lanes(tag, Kr, LfT, LbT, U, Up, rex, Un, B):  # noqa: C901 - the terms of every bandwidth
+def _vectors(lanes):
+    """The lanes rounded up to whole vectors (at most LANE_WIDTH), unsigned: the buffer's loops
+    that only read and write the buffer run over these, so that no lane runs in LLVM's scalar
+    remainder (10 lanes: 16 in two vectors, not 8 in one and 2 one by one). The extra lanes
+    hold zeros and stay so: their sums and solves are of zeros."""
+    return _U(min((lanes + VECTOR_LANES - 1) // VECTOR_LANES * VECTOR_LANES, LANE_WIDTH))
+
+
+def lanes_buffer(n: int, lanes: int) -> np.ndarray:
+    """The work buffer of :func:`free_load_lanes` and :func:`free_solve_lanes` for n DOFs
+    (zeros, aligned: its padding rows stay zeros)."""
+    if lanes > LANE_WIDTH:
+        raise ValueError(f"lanes = {lanes} is not allowed; at most LANE_WIDTH = {LANE_WIDTH} at once")
+    return aligned_zeros((n + 2 * PAD, _LANES_ROW)) if lanes > 1 else np.zeros((1, 1))
+
+
+@njit
+def free_load_lanes(ctag, Cr, U, Up, B):  # noqa: C901 - the terms of every bandwidth
+    """Load the lanes buffer ``B`` for :func:`free_solve_lanes`: the displacements ``U``, their
+    changes ``U - Up`` and the damping part of the free step's right-hand side,
+    ``(4 / dt) C (u - u_prev)`` (its rows in place of the right-hand sides).
+
+    ``len(ctag)`` is the bandwidth of C (a tuple: the terms beyond it are compiled out), ``Cr``
+    (n, 2 len(ctag) + 1) the rows of (4 / dt) C in band storage (:func:`band_rows`; the
+    product with 4 / dt made once), ``U`` and ``Up`` (n + 2 PAD, L) padded with PAD rows of
+    zeros on either side, L <= LANE_WIDTH. Each row's sum runs over its columns in ascending
+    order from an exact zero, as the scatter of C's entries in coordinate form (sorted by row,
+    then column: the canonical sparse form) into a zeroed right-hand side adds them: the
+    absent entries of the band add exact zeros, so every lane's value is bit-identical to
+    the scatter's. The lanes run through ``B``, whose terms are at distances known when
+    compiling (see :func:`free_solve_lanes`).
+    """
+    cw = len(ctag)
+    n = Cr.shape[0]
+    nb = _U(U.shape[1])
+    nv = _vectors(U.shape[1])
+    Bf = B.reshape(B.size)
+    for i in range(n):
+        q0 = _U((PAD + i) * _LANES_ROW)
+        ur, upr = U[PAD + i], Up[PAD + i]
+        for lane in range(nb):
+            u = ur[lane]
+            Bf[q0 + lane] = u
+            Bf[q0 + _D_PART + lane] = u - upr[lane]
+    for i in range(n):
+        q0 = _U((PAD + i) * _LANES_ROW) + _D_PART
+        cr = Cr[i]
+        c0 = cr[cw]
+        cm1 = cp1 = cm2 = cp2 = cm3 = cp3 = cm4 = cp4 = cm5 = cp5 = cm6 = cp6 = cm7 = cp7 = cm8 = cp8 = 0.0
+        if cw >= 1:
+            cm1, cp1 = cr[cw - 1], cr[cw + 1]
+        if cw >= 2:
+            cm2, cp2 = cr[cw - 2], cr[cw + 2]
+        if cw >= 3:
+            cm3, cp3 = cr[cw - 3], cr[cw + 3]
+        if cw >= 4:
+            cm4, cp4 = cr[cw - 4], cr[cw + 4]
+        if cw >= 5:
+            cm5, cp5 = cr[cw - 5], cr[cw + 5]
+        if cw >= 6:
+            cm6, cp6 = cr[cw - 6], cr[cw + 6]
+        if cw >= 7:
+            cm7, cp7 = cr[cw - 7], cr[cw + 7]
+        if cw >= 8:
+            cm8, cp8 = cr[cw - 8], cr[cw + 8]
+        for lane in range(nv):
+            q = q0 + lane
+            s = 0.0
+            if cw >= 8:
+                s += cm8 * Bf[q - _O8]
+            if cw >= 7:
+                s += cm7 * Bf[q - _O7]
+            if cw >= 6:
+                s += cm6 * Bf[q - _O6]
+            if cw >= 5:
+                s += cm5 * Bf[q - _O5]
+            if cw >= 4:
+                s += cm4 * Bf[q - _O4]
+            if cw >= 3:
+                s += cm3 * Bf[q - _O3]
+            if cw >= 2:
+                s += cm2 * Bf[q - _O2]
+            if cw >= 1:
+                s += cm1 * Bf[q - _O1]
+            s += c0 * Bf[q]
+            if cw >= 1:
+                s += cp1 * Bf[q + _O1]
+            if cw >= 2:
+                s += cp2 * Bf[q + _O2]
+            if cw >= 3:
+                s += cp3 * Bf[q + _O3]
+            if cw >= 4:
+                s += cp4 * Bf[q + _O4]
+            if cw >= 5:
+                s += cp5 * Bf[q + _O5]
+            if cw >= 6:
+                s += cp6 * Bf[q + _O6]
+            if cw >= 7:
+                s += cp7 * Bf[q + _O7]
+            if cw >= 8:
+                s += cp8 * Bf[q + _O8]
+            Bf[q + _D_PART] = s
+
+
+@njit
+def free_solve_lanes(tag, Kr, LfT, LbT, Up, Un, B):  # noqa: C901 - the terms of every bandwidth
     """:func:`free_step` for several right-hand sides at once, the lanes innermost, and the
-    free displacements from it: ``Un = 2 U - Up - x``.
+    free displacements from it: ``Un = 2 U - Up - x``, x = K_eff^-1 (4 K u + rex).
 
     ``len(tag)`` is the bandwidth (a tuple: the terms below beyond it are compiled out).
-    ``U``, ``Up`` and ``Un`` (n + 2 PAD, L) padded with PAD rows of zeros on either side,
-    ``rex`` (n, L), L <= LANE_WIDTH: lane l of every array is one independent system (a
-    realisation); ``B`` the work buffer (:func:`lanes_buffer`). Each lane's row is one expression of the
-    operations free_step makes, in the same order (a term with a zero of the padding
+    ``B`` is the work buffer (:func:`lanes_buffer`) as :func:`free_load_lanes` filled it,
+    with the other loads of the right-hand side rex added to its rows; ``Up`` and ``Un``
+    (n + 2 PAD, L) padded with PAD rows of zeros on either side, L <= LANE_WIDTH: lane l of
+    every array is one independent system (a realisation). Each lane's row is one expression
+    of the operations free_step makes, in the same order (a term with a zero of the padding
     subtracts an exact zero), and so is ``Un``'s of the time loop's, so every lane's result
     is bit-identical to that of free_step and the loop on that lane alone.
 
     The lanes run through ``B``, whose row holds their displacements and right-hand sides
-    (then results) side by side: every term of a row is then
-    one array at a distance known when compiling, and the indices are unsigned (no test for
-    negative ones), so the loop over the lanes vectorises without a test per row of whether
-    the arrays overlap (LLVM's, which cost more than the row's arithmetic: 16 lanes of a
-    583-DOF window, 40 against 8 us a solve, same process, interleaved).
+    (then results) side by side: every term of a row is then one array at a distance known
+    when compiling, and the indices are unsigned (no test for negative ones), so the loop
+    over the lanes vectorises without a test per row of whether the arrays overlap (LLVM's,
+    which cost more than the row's arithmetic: 16 lanes of a 583-DOF window, 40 against 8 us
+    a solve, same process, interleaved).
     """
     bw = len(tag)
     n = Kr.shape[0]
-    nb = _U(U.shape[1])
+    nb = _U(Up.shape[1])
+    nv = _vectors(Up.shape[1])
     Bf = B.reshape(B.size)
-    for i in range(n):
-        q0 = _U((PAD + i) * _LANES_ROW)
-        ur, rr = U[PAD + i], rex[i]
-        for lane in range(nb):
-            Bf[q0 + lane] = ur[lane]
-            Bf[q0 + _X_PART + lane] = rr[lane]
     for i in range(n):
         q0 = _U((PAD + i) * _LANES_ROW)
         kr, lf = Kr[i], LfT[i]
@@ -453,7 +587,7 @@ def free_step_lanes(tag, Kr, LfT, LbT, U, Up, rex, Un, B):  # noqa: C901 - the t
             km7, kp7, l7 = kr[bw - 7], kr[bw + 7], lf[7]
         if bw >= 8:
             km8, kp8, l8 = kr[bw - 8], kr[bw + 8], lf[8]
-        for lane in range(nb):
+        for lane in range(nv):
             q = q0 + lane
             a = k0 * Bf[q]
             if bw >= 8:
@@ -508,7 +642,7 @@ def free_step_lanes(tag, Kr, LfT, LbT, U, Up, rex, Un, B):  # noqa: C901 - the t
             b7 = lb[7]
         if bw >= 8:
             b8 = lb[8]
-        for lane in range(nb):
+        for lane in range(nv):
             q = q0 + lane
             v = Bf[q] * b0
             if bw >= 8:

@@ -88,11 +88,11 @@ MAX_LANES = LANE_WIDTH
 #: blocks of at most MAX_LANES, as equal in size as they can be, and a block smaller than
 #: LANE_MIN one passage at a time. What lanes share is a passage's own work (its windows'
 #: systems, the static start, the wheels' influence columns) and the vectorised loops over
-#: them (railbook.banded.free_step_lanes, the envelopes); the rest of the step runs lane by
-#: lane. On the 2-core machine (ballast, D2, 360 km/h, with the run-in, on windows), a lane
-#: costs 1.54, 1.27, 0.73, 0.69, 0.51, 0.48 and 0.32x a passage alone in blocks of 2, 3, 4,
-#: 5, 8, 10 and 16
-LANE_MIN = 4
+#: them (railbook.banded.free_load_lanes and free_solve_lanes, the envelopes); the rest of
+#: the step runs lane by lane. On the 2-core machine (ballast, D2, 360 km/h, with the run-in,
+#: on windows), a lane costs 1.05, 0.74, 0.57, 0.53, 0.35, 0.40 and 0.27x a passage alone in
+#: blocks of 2, 3, 4, 5, 8, 10 and 16 (benchmarks: best of 4, one process)
+LANE_MIN = 3
 
 
 def lane_blocks(idx, most=None, least=None) -> list:

@@ -28,9 +28,10 @@ few degrees of freedom per car) keeps Newmark's displacement form.
 **Lanes.** Every state array has a last dimension of lanes: independent passages that share
 the track, vehicle, speed and so every matrix and influence column, but not their
 irregularity (realisations of one case), at most railbook.banded.LANE_WIDTH of them. The
-banded solve runs over the lanes innermost through a buffer of its own
-(railbook.banded.free_step_lanes, vectorised), and so do the envelopes of the pads; the time
-histories are held with the lanes innermost. Each lane's arithmetic is the same as alone.
+damping sums and the banded solve run over the lanes innermost through a buffer of their own
+(railbook.banded.free_load_lanes and free_solve_lanes, vectorised), and so do the envelopes
+of the pads; the time histories are held with the lanes innermost, in arrays aligned to
+cache lines (railbook.banded.aligned_zeros). Each lane's arithmetic is the same as alone.
 
 **Voids.** A support with a gap g > 0 has its spring k and damper c out of K and C; its
 force is a unilateral contact: P = 0 while the compression Delta (top minus bottom DOF) is
@@ -64,8 +65,10 @@ ENVELOPE_REACH = 25.0
 
 #: the factorised track: a tuple whose length is the bandwidth (banded.free_step), the rows
 #: of K in band storage, the rows of the forward and backward substitution factors of K_eff,
-#: the element influence columns (cols, lo), C in coordinate form (row, col, value), the rail
-#: DOFs of each element, the two DOFs of every pad, every pad's stiffness and damping
+#: the element influence columns (cols, lo), C in coordinate form (row, col, value; sorted by
+#: row, then column), C's bandwidth (the length of the tuple ctag) and the rows of (4 / dt) C
+#: in band storage (the lanes' damping sums, banded.free_load_lanes), the rail DOFs of each
+#: element, the two DOFs of every pad, every pad's stiffness and damping
 #: [N/m, N s/m], every support's top and bottom DOF (-1: ground), stiffness and damping and
 #: those of the support-force envelope (0 for a void's, whose force is its contact's); the
 #: voids: their support index, gap [m], k + 2c/dt [N/m] and influence columns
@@ -82,6 +85,8 @@ TrackSystem = namedtuple(
         "Crow",
         "Ccol",
         "Cval",
+        "ctag",
+        "Cr",
         "elem_dofs",
         "pad_rail",
         "pad_support",
@@ -229,34 +234,38 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                 if bot >= 0 and 0 <= ib < WU:
                     g -= trk.ucols[q2, ib]
                 cm[nw + q, nw + q2] = g
+    if len(ltag):  # where the loads of the wheels and voids are added to the free step's rhs
+        rx = r[:, :]
+    else:
+        rx = wk.B[P : P + n, banded.X_COLUMN : banded.X_COLUMN + L]
     env, po = wk.env, ch.pad_offset
     env[:] = -np.inf
     for s in range(ch.s0 + 1, ch.s1 + 1):
         # free track: u_free = 2 u - u_prev - K_eff^-1 (4 K u + 4/dt C (u - u_prev) - 2 f[n] - f[n-1])
-        for i in range(n):
-            for lane in range(L):
-                r[i, lane] = 0.0
-        for p in range(len(Cval)):
-            j = P + Ccol[p]
-            cc = c4 * Cval[p]
-            for lane in range(L):
-                r[Crow[p], lane] += cc * (U[j, lane] - Up[j, lane])
+        if len(ltag):
+            for i in range(n):
+                r[i, 0] = 0.0
+            for p in range(len(Cval)):
+                j = P + Ccol[p]
+                r[Crow[p], 0] += c4 * Cval[p] * (U[j, 0] - Up[j, 0])
+        else:  # the same sums, row by row, into the lanes buffer's right-hand sides (rx)
+            banded.free_load_lanes(trk.ctag, trk.Cr, U, Up, wk.B)
         sp1 = max(s - 2, 0)  # f[-1] = f[0]: the static start
         for w in range(nw):
             e0 = elem[w, s - 1] - eo
             e1 = elem[w, sp1] - eo
             for k in range(4):
                 for lane in range(L):
-                    r[elem_dofs[e0, k], lane] -= 2.0 * Nw[w, s - 1, k] * F[w, lane]
-                    r[elem_dofs[e1, k], lane] -= Nw[w, sp1, k] * F_prev[w, lane]
+                    rx[elem_dofs[e0, k], lane] -= 2.0 * Nw[w, s - 1, k] * F[w, lane]
+                    rx[elem_dofs[e1, k], lane] -= Nw[w, sp1, k] * F_prev[w, lane]
         if len(vtag):
             for q in range(nu):  # a void's force pushes its top up and its bottom down
                 top, bot = trk.sup_top[trk.void[q]], trk.sup_bot[trk.void[q]]
                 for lane in range(L):
                     g = 2.0 * Pv[q, lane] + Pv_prev[q, lane]
-                    r[top, lane] += g
+                    rx[top, lane] += g
                     if bot >= 0:
-                        r[bot, lane] -= g
+                        rx[bot, lane] -= g
         if len(ltag):
             banded.free_step(
                 trk.tag, trk.Kr, trk.LfT, trk.LbT, U.reshape(U.shape[0]), r.reshape(n), x.reshape(n)
@@ -264,7 +273,7 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
             for i in range(n):
                 Un[P + i, 0] = 2.0 * U[P + i, 0] - Up[P + i, 0] - x[i, 0]
         else:
-            banded.free_step_lanes(trk.tag, trk.Kr, trk.LfT, trk.LbT, U, Up, r, Un, wk.B)
+            banded.free_solve_lanes(trk.tag, trk.Kr, trk.LfT, trk.LbT, Up, Un, wk.B)
         # free vehicle (Newmark's displacement form, per independent block)
         for i in range(nv):
             for lane in range(L):
@@ -458,10 +467,16 @@ def _track_system(tm, dt: float, all_velocities: bool) -> TrackSystem:
             f"track {tm.track.name!r}: its finite element model has bandwidth {bw}; the time "
             f"loop handles at most {banded.MAX_BW} (fewer DOFs per node or support)"
         )
-    C = tm.C.tocoo()
+    n = tm.n_dof
+    C = tm.C.tocsr(copy=True)  # canonical: a row's entries in ascending column order, no duplicates
+    C.sum_duplicates()
+    C.sort_indices()
+    row = np.repeat(np.arange(n, dtype=np.int64), np.diff(C.indptr))
+    cw = int(np.abs(C.indices - row).max(initial=0))  # C's bandwidth
+    Cr = np.zeros((n, 2 * cw + 1))  # the rows of (4 / dt) C in band storage (banded.free_load_lanes)
+    Cr[row, cw + C.indices - row] = (4.0 / dt) * C.data
     void = np.flatnonzero(tm.gaps > 0)
     ucols, ulo = tm.void_columns(c[0], c[1]) if len(void) else (np.zeros((0, 1)), np.zeros(0, np.int64))
-    n = tm.n_dof
     if all_velocities:
         vdof = np.arange(n)
     else:
@@ -477,9 +492,11 @@ def _track_system(tm, dt: float, all_velocities: bool) -> TrackSystem:
         np.ascontiguousarray(Lb.T),
         cols,
         lo,
-        C.row.astype(np.int64),
-        C.col.astype(np.int64),
+        row,
+        C.indices.astype(np.int64),
         C.data.astype(float),
+        (0,) * cw,
+        Cr,
         np.asarray(tm.elem_dofs, np.int64),
         np.asarray(tm.pad_rail_dof, np.int64),
         np.asarray(tm.pad_support_dof, np.int64),
@@ -625,13 +642,22 @@ def initial_state(u0, z0, F0, P0, lanes: int, n_velocities: int) -> State:
     ``n_velocities`` rows of velocities (TrackSystem.vdof) and ground's zeros."""
     P = banded.PAD
     n = len(u0)
-    u = np.zeros((n + 2 * P, lanes))
+    u = banded.aligned_zeros((n + 2 * P, lanes))
     u[P : P + n] = np.asarray(u0, float)[:, None]
     F = np.repeat(np.asarray(F0, float)[:, None], lanes, axis=1)
     Pv = np.repeat(np.asarray(P0, float)[:, None], lanes, axis=1)
     z = np.ascontiguousarray(np.asarray(z0, float).reshape(len(z0), -1) * np.ones((1, lanes)))
     return State(
-        u, u.copy(), np.zeros((n, lanes)), z, np.zeros_like(z), np.zeros_like(z), F, F.copy(), Pv, Pv.copy()
+        u,
+        banded.aligned_copy(u),
+        banded.aligned_zeros((n, lanes)),
+        z,
+        np.zeros_like(z),
+        np.zeros_like(z),
+        F,
+        F.copy(),
+        Pv,
+        Pv.copy(),
     )
 
 
@@ -641,7 +667,7 @@ def work_arrays(n: int, nv: int, nw: int, nu: int, lanes: int, n_pads: int) -> W
     m = nw + nu
     B = banded.lanes_buffer(n, lanes)
     return Work(
-        np.zeros((n + 2 * P, lanes)),
+        banded.aligned_zeros((n + 2 * P, lanes)),
         np.empty((n, lanes)),
         np.empty((n, lanes)) if lanes == 1 else np.empty((1, 1)),
         np.zeros((nw, n)),
@@ -654,7 +680,7 @@ def work_arrays(n: int, nv: int, nw: int, nu: int, lanes: int, n_pads: int) -> W
         np.empty(m),
         np.empty(max(nu, 1)),
         B,
-        np.empty((3, n_pads, lanes)),
+        banded.aligned_zeros((3, n_pads, lanes)),
     )
 
 

@@ -300,13 +300,13 @@ def _carry(st, prev, ts, n: int, d0: int, k0: int, lanes: int):
     shift = d0 - d0_old
 
     def move(a):
-        b = np.zeros((n + 2 * P, lanes))
+        b = integration.banded.aligned_zeros((n + 2 * P, lanes))
         lo, hi = max(0, -shift), min(n, n_old - shift)
         if hi > lo:
             b[P + lo : P + hi] = a[P + lo + shift : P + hi + shift]
         return b
 
-    v = np.zeros((len(ts.vdof) + 1, lanes))
+    v = integration.banded.aligned_zeros((len(ts.vdof) + 1, lanes))
     old_row = np.full(n_old + 1, len(ts_old.vdof), np.int64)
     old_row[ts_old.vdof] = np.arange(len(ts_old.vdof))
     g = ts.vdof + shift  # the new rows' DOFs in the old window's numbering

@@ -105,6 +105,73 @@ def test_more_lanes_than_a_loop_holds_run_in_loops_of_lane_width():
         )
 
 
+def test_ten_lanes_equal_passages_one_at_a_time():
+    # the buffer's loops run over whole vectors (railbook.banded._vectors: 16 lanes for 10);
+    # the lanes beyond the tenth hold zeros and change nothing
+    kw = dict(model="quarter_bogie", profile="D2", speed=300.0, x_start=-5.0, x_end=5.0, run_in=0.0)
+    cases = [make_case(**kw, seed=s) for s in range(1, 11)]
+    together = passage.run_lanes(cases)
+    for case, ds in zip(cases[::3], together[::3]):
+        _same(ds, passage.run(case))
+
+
+def _scattered(Crow, Ccol, Cval, c4, U, Up, n):
+    # the single lane's damping sums (railbook.integration._step_loop): C's entries in
+    # coordinate form, scattered one by one into a zeroed right-hand side
+    r = np.zeros((n, U.shape[1]))
+    for i, j, c in zip(Crow, Ccol, Cval):
+        r[i] += (c4 * c) * (U[8 + j] - Up[8 + j])
+    return r
+
+
+@pytest.mark.parametrize("lanes", [2, 7, 10, 16])
+@pytest.mark.parametrize("cw", [0, 1, 2, 5])
+def test_the_lanes_damping_sums_equal_the_scatter_bit_for_bit(lanes, cw):
+    # railbook.banded.free_load_lanes: the rows of (4 / dt) C in band storage, summed row by
+    # row over the lanes, against the scatter of its entries (a random canonical banded
+    # pattern, absent entries included), and the displacements and their changes loaded
+    import scipy.sparse
+
+    from railbook import banded
+
+    rng = np.random.default_rng(cw * 100 + lanes)
+    n, c4 = 57, 4.0 / 5e-5
+    A = scipy.sparse.random(n, n, density=0.3, random_state=rng, format="csr")
+    A = scipy.sparse.csr_matrix(scipy.sparse.triu(scipy.sparse.tril(A, cw), -cw) * 1e3)
+    A.sort_indices()
+    coo = A.tocoo()
+    Cr = np.zeros((n, 2 * cw + 1))
+    Cr[coo.row, cw + coo.col - coo.row] = c4 * coo.data
+    U, Up = (banded.aligned_zeros((n + 2 * banded.PAD, lanes)) for _ in range(2))
+    U[banded.PAD : -banded.PAD] = rng.normal(size=(n, lanes))
+    Up[banded.PAD : -banded.PAD] = rng.normal(size=(n, lanes))
+    B = banded.lanes_buffer(n, lanes)
+    banded.free_load_lanes((0,) * cw, Cr, U, Up, B)
+    rows = B[banded.PAD : banded.PAD + n]
+    x0, w = banded.X_COLUMN, banded.LANE_WIDTH
+    np.testing.assert_array_equal(
+        rows[:, x0 : x0 + lanes], _scattered(coo.row, coo.col, coo.data, c4, U, Up, n)
+    )
+    np.testing.assert_array_equal(rows[:, :lanes], U[banded.PAD : -banded.PAD])
+    np.testing.assert_array_equal(rows[:, w : w + lanes], (U - Up)[banded.PAD : -banded.PAD])
+    # the lanes beyond the given ones, and the padding rows, hold zeros
+    assert (
+        not rows[:, lanes:w].any() and not rows[:, w + lanes : x0].any() and not rows[:, x0 + lanes :].any()
+    )
+    assert not B[: banded.PAD].any() and not B[banded.PAD + n :].any()
+
+
+@pytest.mark.parametrize("shape", [(1,), (5, 3), (599, 16), (3, 117, 10)])
+def test_the_lanes_arrays_are_aligned_to_cache_lines(shape):
+    from railbook import banded
+
+    a = banded.aligned_zeros(shape)
+    assert a.shape == shape and a.flags.c_contiguous and a.ctypes.data % banded.ALIGNMENT == 0
+    assert not a.any()
+    b = banded.aligned_copy(np.arange(a.size, dtype=float).reshape(shape))
+    assert b.ctypes.data % banded.ALIGNMENT == 0 and b.ravel()[-1] == a.size - 1
+
+
 def test_the_lanes_buffer_refuses_more_lanes_than_it_holds():
     from railbook import banded
 
