@@ -555,8 +555,8 @@ def free_solve_lanes(tag, Kr, LfT, LbT, Up, Un, B):  # noqa: C901 - the terms of
     subtracts an exact zero), and so is ``Un``'s of the time loop's, so every lane's result
     is bit-identical to that of free_step and the loop on that lane alone.
 
-    The lanes run through ``B``, whose row holds their displacements and right-hand sides
-    (then results) side by side: every term of a row is then one array at a distance known
+    The lanes run through ``B``, whose row holds their displacements, their changes and
+    right-hand sides (then results) side by side: every term of a row is then one array at a distance known
     when compiling, and the indices are unsigned (no test for negative ones), so the loop
     over the lanes vectorises without a test per row of whether the arrays overlap (LLVM's,
     which cost more than the row's arithmetic: 16 lanes of a 583-DOF window, 40 against 8 us

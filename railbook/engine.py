@@ -91,7 +91,7 @@ MAX_LANES = LANE_WIDTH
 #: them (railbook.banded.free_load_lanes and free_solve_lanes, the envelopes); the rest of
 #: the step runs lane by lane. On the 2-core machine (ballast, D2, 360 km/h, with the run-in,
 #: on windows), a lane costs 1.05, 0.74, 0.57, 0.53, 0.35, 0.40 and 0.27x a passage alone in
-#: blocks of 2, 3, 4, 5, 8, 10 and 16 (benchmarks: best of 4, one process)
+#: blocks of 2, 3, 4, 5, 8, 10 and 16 (the best of 4 in one process)
 LANE_MIN = 3
 
 

@@ -235,7 +235,7 @@ def _step_loop(trk, veh, con, exc, st, wk, out, ch, dt, c, ltag, vtag):  # noqa:
                     g -= trk.ucols[q2, ib]
                 cm[nw + q, nw + q2] = g
     if len(ltag):  # where the loads of the wheels and voids are added to the free step's rhs
-        rx = r[:, :]
+        rx = r
     else:
         rx = wk.B[P : P + n, banded.X_COLUMN : banded.X_COLUMN + L]
     env, po = wk.env, ch.pad_offset
@@ -467,16 +467,13 @@ def _track_system(tm, dt: float, all_velocities: bool) -> TrackSystem:
             f"track {tm.track.name!r}: its finite element model has bandwidth {bw}; the time "
             f"loop handles at most {banded.MAX_BW} (fewer DOFs per node or support)"
         )
-    n = tm.n_dof
-    C = tm.C.tocsr(copy=True)  # canonical: a row's entries in ascending column order, no duplicates
-    C.sum_duplicates()
-    C.sort_indices()
-    row = np.repeat(np.arange(n, dtype=np.int64), np.diff(C.indptr))
-    cw = int(np.abs(C.indices - row).max(initial=0))  # C's bandwidth
-    Cr = np.zeros((n, 2 * cw + 1))  # the rows of (4 / dt) C in band storage (banded.free_load_lanes)
-    Cr[row, cw + C.indices - row] = (4.0 / dt) * C.data
+    C = tm.C.tocsr(copy=True)
+    C.sum_duplicates()  # canonical: a row's entries in ascending column order, no duplicates
+    C = C.tocoo()
+    cw = int(np.abs(C.col - C.row).max(initial=0))  # C's bandwidth
     void = np.flatnonzero(tm.gaps > 0)
     ucols, ulo = tm.void_columns(c[0], c[1]) if len(void) else (np.zeros((0, 1)), np.zeros(0, np.int64))
+    n = tm.n_dof
     if all_velocities:
         vdof = np.arange(n)
     else:
@@ -492,11 +489,11 @@ def _track_system(tm, dt: float, all_velocities: bool) -> TrackSystem:
         np.ascontiguousarray(Lb.T),
         cols,
         lo,
-        row,
-        C.indices.astype(np.int64),
+        C.row.astype(np.int64),
+        C.col.astype(np.int64),
         C.data.astype(float),
         (0,) * cw,
-        Cr,
+        banded.band_rows((4.0 / dt) * C, cw),
         np.asarray(tm.elem_dofs, np.int64),
         np.asarray(tm.pad_rail_dof, np.int64),
         np.asarray(tm.pad_support_dof, np.int64),
