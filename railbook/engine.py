@@ -133,6 +133,11 @@ def run_group(cases: list) -> list:
     return out
 
 
+def run_groups(groups: list) -> list:
+    """Worker: the groups of a task (:func:`tasks`), :func:`run_group` each, in order."""
+    return [run_group(cases) for cases in groups]
+
+
 def _groups(todo, group_size: int) -> list:
     """The work sent to the workers: ``todo``'s items (idxs, key, case) in groups of at most
     ``group_size`` that share their track's factorisation (group_key); realisations that can
@@ -183,6 +188,30 @@ def schedule(groups) -> list:
 
     ordered = sorted(families.values(), key=lambda gs: -max(map(total, gs)))
     return [g for gs in ordered for g in sorted(gs, key=lambda g: -total(g))]
+
+
+#: a family of groups on the same rails (:func:`schedule`) goes to one worker whole where
+#: there are at least this many families per worker (:func:`tasks`)
+FAMILIES_PER_WORKER = 4
+
+
+def tasks(groups, workers: int, group_size: int) -> list:
+    """The tasks sent to the workers, in :func:`schedule`'s order: lists of groups.
+
+    Where there are at least FAMILIES_PER_WORKER families of groups on the same rails per
+    worker (10^4 realisations: 70 families of 9 speeds) and groups of more than one case, a
+    family is one task, so that only one worker computes its random profiles. Groups sent one
+    by one, a family's went to both of two workers in turn, and each computed every profile
+    of it: 58 of the 660 core-seconds of 10^4 realisations of D2 (an FFT of 2^20 points, 52 ms
+    each). With fewer families (Table 7: one, its 27 groups on the same 10 rails) the groups
+    go one by one, which keeps the workers equally busy. The tasks change no result.
+    """
+    if group_size == 1 or len({_rails(g) for g in groups}) < FAMILIES_PER_WORKER * workers:
+        return [[g] for g in groups]
+    families = {}
+    for g in groups:  # a dict keeps the order of first sight: schedule's families, in order
+        families.setdefault(_rails(g), []).append(g)
+    return list(families.values())
 
 
 def group_key(case: Case) -> tuple:
@@ -358,9 +387,11 @@ def run(grid: Grid, store=None, executor=None, jobs=None, progress=None, group_s
     jobs : int, optional  workers of the default pool (default: all cores)
     progress : bool, callable or None  progress bar on stderr (None: when stderr is a
         terminal), or a callback(done, total, cached)
-    group_size : int  most cases sent to a worker at once (1: each case on its own, the
-        finest resume granularity; default MAX_LANES: a worker's cases share their track's
-        factorisation, and realisations run as lanes of one loop: lane_blocks)
+    group_size : int  most cases of a group, which a worker runs at once (1: each case on
+        its own and sent on its own, the finest resume granularity; default MAX_LANES: a
+        group's cases share their track's factorisation, and realisations run as lanes of one
+        loop: lane_blocks); where many families of groups run on the same rails, a worker
+        takes a family's groups together (:func:`tasks`)
     stop : threading.Event, optional  set it to stop: cases not started are cancelled, the
         finished ones kept; run then raises KeyboardInterrupt
 
@@ -436,13 +467,17 @@ def _run(grid, store, executor, workers, progress, group_size, stop):
         if executor is None:
             pool = executor = process_pool(min(workers, len(groups)))
         try:
-            futures = {executor.submit(run_group, [item[2] for item in g]): g for g in groups}
+            futures = {
+                executor.submit(run_groups, [[item[2] for item in g] for g in task]): task
+                for task in tasks(groups, workers, int(group_size))
+            }
             pending_f = set(futures)
             while pending_f:
                 done, pending_f = cf.wait(pending_f, timeout=0.2, return_when=cf.FIRST_COMPLETED)
                 for fut in done:
-                    for (idxs, key, case), rec in zip(futures[fut], fut.result()):
-                        record(idxs, key, case, rec)
+                    for g, recs in zip(futures[fut], fut.result()):
+                        for (idxs, key, case), rec in zip(g, recs):
+                            record(idxs, key, case, rec)
                 if stop is not None and stop.is_set():
                     for fut in pending_f:
                         fut.cancel()

@@ -236,7 +236,10 @@ def _evaluate(band, seed, psd, k, h, driver=""):
     spec[:N] = amp * np.exp(1j * phases)
     import scipy.fft  # pocketfft in C++: about 1.5 times numpy's speed at these sizes
 
-    s = scipy.fft.ifft(spec) * M
+    # the sum itself (norm="forward": no 1/M), in place of spec; M is a power of 2, so the
+    # sum is bit for bit ifft(spec) * M (a product with a power of 2 is exact), without the
+    # two passes over the 2^20 values (D2) that the scaling and unscaling make
+    s = scipy.fft.ifft(spec, norm="forward", overwrite_x=True)
     x = k * h
     return np.real(np.exp(1j * wn[0] * x) * s[k % M])
 

@@ -122,7 +122,8 @@ def sweep(*args, **kwargs):
     Cases that share track, vehicle and speed run together on one worker (up to
     ``group_size`` of them: one factorisation), the longest first, those on the same rails
     (seeds) one after another, so that a worker computes each random profile once
-    (railbook.engine.schedule). Every case is built and checked before anything is computed.
+    (railbook.engine.schedule; many such families: a worker takes a family whole,
+    railbook.engine.tasks). Every case is built and checked before anything is computed.
 
     Parameters
     ----------
@@ -160,9 +161,10 @@ def sweep(*args, **kwargs):
     jobs : int, optional
         workers of the default process pool (default: all cores)
     group_size : int
-        most cases sent to a worker at once (1: each case on its own, the finest resume
-        granularity; the default 16: a worker's cases share their track's factorisation;
-        realisations run as lanes of one loop, in blocks of railbook.engine.lane_blocks)
+        most cases a worker runs at once (1: each case on its own and sent on its own, the
+        finest resume granularity; the default 16: a group's cases share their track's
+        factorisation; realisations run as lanes of one loop, in blocks of
+        railbook.engine.lane_blocks)
 
     Returns
     -------

@@ -6,6 +6,7 @@ hanging sleeper (the unilateral supports' branch of the loop)."""
 
 import numpy as np
 import pytest
+import xarray as xr
 
 import railbook as rb
 from railbook import passage
@@ -203,6 +204,36 @@ def test_a_sweep_sends_the_blocks_of_the_same_rails_one_after_another():
     assert sum(engine.cost(g[0][2]) for g in cheap) > engine.cost(alone[0][2])
     assert engine.schedule(cheap + [alone])[0] is alone
     assert engine.schedule([]) == []
+
+
+def test_a_worker_takes_a_family_of_the_same_rails_whole_where_there_are_many():
+    # railbook.engine.tasks: many families (the same seeds at several speeds) go one family to
+    # a task, so that one worker computes their profiles; few families (Table 7: one) go group
+    # by group, and so does every group of one case (group_size 1: the finest resume)
+    from railbook import engine
+
+    kw = dict(model="quarter_bogie", profile="D1", x_start=-5.0, x_end=5.0, run_in=0.0)
+    groups = engine.schedule(
+        [
+            [((0,), "k", make_case(**kw, speed=v, seed=s)) for s in (2 * f + 1, 2 * f + 2)]
+            for v in (200.0, 300.0)
+            for f in range(8)
+        ]
+    )
+    work = engine.tasks(groups, 2, 16)
+    assert len(work) == 8 and [g for t in work for g in t] == groups  # schedule's order kept
+    assert all(len({engine._rails(g) for g in t}) == 1 and len(t) == 2 for t in work)
+    assert engine.tasks(groups, 3, 16) == [[g] for g in groups]  # 8 families < 4 x 3 workers
+    assert engine.tasks(groups, 2, 1) == [[g] for g in groups]
+    assert engine.tasks([], 2, 16) == []
+    # a sweep through the pool, whose tasks then are families: the records of one at a time
+    sw = dict(tracks=("ballast",), profiles=("D1",), speeds=(250.0, 300.0), seeds=range(1, 17))
+    sw |= dict(model="quarter_bogie", x_start=-5.0, x_end=5.0, run_in=0.0)
+    todo = [((0,), "k", make_case(**kw, speed=v, seed=s)) for v in (250.0, 300.0) for s in range(1, 17)]
+    assert len(engine.tasks(engine.schedule(engine._groups(todo, 2)), 2, 2)) == 8  # its tasks: families
+    a = rb.sweep(**sw, jobs=2, group_size=2, progress=False)
+    b = rb.sweep(**sw, jobs=1, group_size=1, progress=False)
+    xr.testing.assert_identical(a, b)
 
 
 def test_a_random_profile_is_the_middle_of_its_longer_span():
