@@ -43,6 +43,17 @@ def test_power_sum_against_brute_force(beta):
     np.testing.assert_allclose(got, want, rtol=1e-10, atol=0)
 
 
+def test_power_sum_of_an_element_does_not_depend_on_the_others():
+    # the shifts below 16 + 2 ceil(beta) run on the small arguments alone (new load levels
+    # among many counted ones): every element bit for bit its sum on its own
+    lo = np.concatenate([RNG.integers(0, 40, 30), RNG.integers(10**4, 10**7, 30)]).astype(float)
+    hi = lo + RNG.choice([0.0, 0.5, 1.0, 3.0, 3200.0], len(lo))
+    for beta in (0.82, 1.0, 2.5):
+        got = st._power_sum(lo, hi, beta)
+        alone = [float(st._power_sum(a, b, beta)) for a, b in zip(lo, hi)]
+        assert got.tolist() == alone
+
+
 def test_power_sum_large_counts_and_fractions():
     from scipy.special import zeta
 

@@ -76,13 +76,19 @@ def _power_sum(lo, hi, beta):
     q1, q2 = (np.array(q) for q in np.broadcast_arrays(q1, q2))
     out = np.zeros(q1.shape)
     shift = 16.0 + 2.0 * math.ceil(s)
-    while True:
-        m1, m2 = q1 < shift, q2 < shift
-        if not (m1.any() or m2.any()):
-            break
-        out += np.where(m1, q1, 1.0) ** -s * m1 - np.where(m2, q2, 1.0) ** -s * m2
-        q1 += m1
-        q2 += m2
+    # the shifts, on the arguments below ``shift`` only (a few new load levels among
+    # thousands): every other one would add exact zeros
+    low = np.flatnonzero((q1 < shift) | (q2 < shift))
+    if len(low):
+        a, b, acc = q1.flat[low], q2.flat[low], out.flat[low]
+        while True:
+            m1, m2 = a < shift, b < shift
+            if not (m1.any() or m2.any()):
+                break
+            acc += np.where(m1, a, 1.0) ** -s * m1 - np.where(m2, b, 1.0) ** -s * m2
+            a += m1
+            b += m2
+        q1.flat[low], q2.flat[low], out.flat[low] = a, b, acc
     log_ratio = np.log1p((q2 - q1) / q1)
     if s == 1.0:
         out += log_ratio
@@ -289,9 +295,14 @@ class Varandas(_Law):
             if n == 0:
                 continue
             touched = f[None, :] > lower
-            w += n * np.where(
-                touched, (np.minimum(f[None, :], upper) / self.F0) ** (self.alpha + 1) - u_lower, 0.0
-            )
+            # Delta u of the levels the force reaches (the others add exact zeros): the
+            # powers of those only, a third of the 300 levels under a 100 kN peak
+            du = np.zeros(counts.shape)
+            level, sleeper = np.nonzero(touched)
+            du[level, sleeper] = (np.minimum(f[sleeper], upper[level, 0]) / self.F0) ** (
+                self.alpha + 1
+            ) - u_lower[level, 0]
+            w += n * du
             r += n * touched
         weight, t = np.zeros(r.shape), r > 0  # (only the levels the step touches: the rest weigh 0)
         weight[t] = _power_sum(counts[t], counts[t] + r[t], self.beta) / r[t]
