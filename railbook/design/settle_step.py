@@ -62,18 +62,24 @@ class Sensitivity:
         i, j = np.nonzero(np.abs(J) > rel_tol * scale)
         m = int(np.max(np.abs(i - j))) if len(i) else 0
         self.m, self.n = m, n
-        # each diagonal d: the columns j with row i = j + d inside, in band storage of
-        # scipy.linalg.solve_banded (ab[m + i - j, j] = J[i, j])
-        self._diagonals = [(d, np.arange(max(0, -d), min(n, n - d))) for d in range(-m, m + 1)]
+        # each diagonal d: the columns j = lo .. hi - 1 with row i = j + d inside, in band
+        # storage of scipy.linalg.solve_banded (ab[m + i - j, j] = J[i, j])
+        self._diagonals = [(d, slice(max(0, -d), min(n, n - d))) for d in range(-m, m + 1)]
         self.band = np.zeros((2 * m + 1, n))
-        for d, idx in self._diagonals:
-            self.band[m + d, idx] = J[idx + d, idx]
+        for d, j in self._diagonals:
+            idx = np.arange(j.start, j.stop)
+            self.band[m + d, j] = J[idx + d, idx]
+
+    @staticmethod
+    def _rows(d, j) -> slice:
+        """The rows i = j + d of the columns ``j`` (a slice)."""
+        return slice(j.start + d, j.stop + d)
 
     def apply(self, x) -> np.ndarray:
         """J x [N] for x [m] (n,)."""
         out = np.zeros(self.n)
-        for d, idx in self._diagonals:
-            out[idx + d] += self.band[self.m + d, idx] * x[idx]
+        for d, j in self._diagonals:
+            out[self._rows(d, j)] += self.band[self.m + d, j] * x[j]
         return out
 
     def solve(self, D, r) -> np.ndarray:
@@ -82,8 +88,8 @@ class Sensitivity:
 
         m = self.m
         ab = np.zeros_like(self.band)
-        for d, idx in self._diagonals:
-            ab[m + d, idx] = -D[idx + d] * self.band[m + d, idx]
+        for d, j in self._diagonals:
+            ab[m + d, j] = -D[self._rows(d, j)] * self.band[m + d, j]
         ab[m] += 1.0
         return scipy.linalg.solve_banded((m, m), ab, r, check_finite=False)
 
