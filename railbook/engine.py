@@ -202,8 +202,8 @@ def tasks(groups, workers: int, group_size: int) -> list:
     worker (10^4 realisations: 70 families of 9 speeds) and groups of more than one case, a
     family is one task, so that only one worker computes its random profiles. Groups sent one
     by one, a family's went to both of two workers in turn, and each computed every profile
-    of it: 58 of the 660 core-seconds of 10^4 realisations of D2 (an FFT of 2^20 points, 45 ms
-    a profile). With fewer families (Table 7: one, its 27 groups on the same 10 rails) the
+    of it: some 50 of the 660 core-seconds of 10^4 realisations of D2 (1112 profiles, an FFT
+    of 2^20 points, 45 ms each). With fewer families (Table 7: one, its 27 groups on the same 10 rails) the
     groups go one by one, which keeps the workers equally busy. The tasks change no result; a
     task's records come back when it is done, so an interruption loses at most the family each
     worker is running (10^4 realisations: 5-10 s of work).
