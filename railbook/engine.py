@@ -203,16 +203,16 @@ def tasks(groups, workers: int, group_size: int) -> list:
     family is one task, so that only one worker computes its random profiles. Groups sent one
     by one, a family's went to both of two workers in turn, and each computed every profile
     of it: some 50 of the 660 core-seconds of 10^4 realisations of D2 (1112 profiles, an FFT
-    of 2^20 points, 45 ms each). With fewer families (Table 7: one, its 27 groups on the same 10 rails) the
-    groups go one by one, which keeps the workers equally busy. The tasks change no result; a
-    task's records come back when it is done, so an interruption loses at most the family each
-    worker is running (10^4 realisations: 5-10 s of work).
+    of 2^20 points, 45 ms each). With fewer families (Table 7: one, its 27 groups on the same
+    10 rails) the groups go one by one, which keeps the workers equally busy. The tasks
+    change no result; a task's records come back when it is done, so an interruption loses
+    at most the family each worker is running (10^4 realisations: 5-10 s of work).
     """
-    if group_size == 1 or len({_rails(g) for g in groups}) < FAMILIES_PER_WORKER * workers:
-        return [[g] for g in groups]
     families = {}
     for g in groups:  # a dict keeps the order of first sight: schedule's families, in order
         families.setdefault(_rails(g), []).append(g)
+    if group_size == 1 or len(families) < FAMILIES_PER_WORKER * workers:
+        return [[g] for g in groups]
     return list(families.values())
 
 

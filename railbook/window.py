@@ -39,7 +39,7 @@ import functools
 
 import numpy as np
 
-from . import beam, integration
+from . import banded, beam, integration
 from .base.defaults import N_PADS
 
 #: the track held beyond the outermost wheels, before the absorbing zone [m]
@@ -295,18 +295,18 @@ def _carry(st, prev, ts, n: int, d0: int, k0: int, lanes: int):
     """The state of the previous window on the next one: DOFs by their route number, the
     track entering at rest, void forces by their support."""
     ts_old, d0_old, k0_old = prev
-    P = integration.banded.PAD
+    P = banded.PAD
     n_old = st.u.shape[0] - 2 * P
     shift = d0 - d0_old
 
     def move(a):
-        b = integration.banded.aligned_zeros((n + 2 * P, lanes))
+        b = banded.aligned_zeros((n + 2 * P, lanes))
         lo, hi = max(0, -shift), min(n, n_old - shift)
         if hi > lo:
             b[P + lo : P + hi] = a[P + lo + shift : P + hi + shift]
         return b
 
-    v = integration.banded.aligned_zeros((len(ts.vdof) + 1, lanes))
+    v = banded.aligned_zeros((len(ts.vdof) + 1, lanes))
     old_row = np.full(n_old + 1, len(ts_old.vdof), np.int64)
     old_row[ts_old.vdof] = np.arange(len(ts_old.vdof))
     g = ts.vdof + shift  # the new rows' DOFs in the old window's numbering

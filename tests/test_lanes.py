@@ -141,8 +141,7 @@ def test_the_lanes_damping_sums_equal_the_scatter_bit_for_bit(lanes, cw):
     A = scipy.sparse.csr_matrix(scipy.sparse.triu(scipy.sparse.tril(A, cw), -cw) * 1e3)
     A.sort_indices()
     coo = A.tocoo()
-    Cr = np.zeros((n, 2 * cw + 1))
-    Cr[coo.row, cw + coo.col - coo.row] = c4 * coo.data
+    Cr = banded.band_rows(c4 * A, cw)
     U, Up = (banded.aligned_zeros((n + 2 * banded.PAD, lanes)) for _ in range(2))
     U[banded.PAD : -banded.PAD] = rng.normal(size=(n, lanes))
     Up[banded.PAD : -banded.PAD] = rng.normal(size=(n, lanes))
