@@ -238,7 +238,7 @@ def free_step(tag, Kr, LfT, LbT, U, rex, x):
 KEEP_COLUMNS = 64 * 2**20
 
 
-def element_columns(L, elem_dofs, tol=1e-15, chunk=256):
+def element_columns(L, elem_dofs, tol=1e-15, chunk=256, keep_bytes=KEEP_COLUMNS):
     """Influence columns K^-1 e_k of each element's 4 DOFs, kept on a window of width W.
 
     The columns of the effective stiffness decay geometrically away from the load (the mass
@@ -246,13 +246,15 @@ def element_columns(L, elem_dofs, tol=1e-15, chunk=256):
     element's DOFs, that leaves out nothing above ``tol`` of each column's peak, so the
     truncation is exact to round-off. The unit loads are solved in batches of ``chunk``
     (LAPACK), twice: once for the extent of every column, once for the windows (once only
-    where the first pass's solves fit in KEEP_COLUMNS).
+    where the first pass's solves fit in ``keep_bytes``).
 
     Parameters
     ----------
     L : ndarray (bw + 1, n)  factor of :func:`cholesky`
     elem_dofs : ndarray (n_el, 4) of int
     tol : float  [-]
+    chunk : int  unit loads solved at once
+    keep_bytes : int  [bytes]  the most memory kept for the first pass's solves
 
     Returns
     -------
@@ -270,8 +272,8 @@ def element_columns(L, elem_dofs, tol=1e-15, chunk=256):
         b[js, np.arange(len(js))] = 1.0
         return solve(L, b)
 
-    # the first pass's solves are kept for the second where they fit in KEEP_COLUMNS bytes
-    keep = n * len(dofs) * 8 <= KEEP_COLUMNS
+    # the first pass's solves are kept for the second where they fit in keep_bytes
+    keep = n * len(dofs) * 8 <= keep_bytes
     kept = []
     for i in range(0, len(dofs), chunk):
         js = dofs[i : i + chunk]
@@ -289,16 +291,12 @@ def element_columns(L, elem_dofs, tol=1e-15, chunk=256):
     W = min(n, span + 2 * H + 1)
     lo = np.clip(dmin - H, 0, n - W)
     cols = np.empty((len(elem_dofs), 4, W))
-    where = {}  # DOF -> (element, k) slots that need its column
-    for e, row in enumerate(elem_dofs):
-        for k, j in enumerate(row):
-            where.setdefault(int(j), []).append((e, k))
+    pos = np.searchsorted(dofs, elem_dofs)  # each (element, k) slot's column among dofs
+    rows = lo[:, None] + np.arange(W)  # (n_el, W): the rows of each element's window
     for i in range(0, len(dofs), chunk):
-        js = dofs[i : i + chunk]
-        x = kept[i // chunk] if keep else columns(js)
-        for c, j in enumerate(js):
-            for e, k in where[int(j)]:
-                cols[e, k] = x[lo[e] : lo[e] + W, c]
+        x = kept[i // chunk] if keep else columns(dofs[i : i + chunk])
+        e, k = np.nonzero((pos >= i) & (pos < i + chunk))  # the slots whose columns these are
+        cols[e, k] = x[rows[e], (pos[e, k] - i)[:, None]]
     return cols, lo
 
 

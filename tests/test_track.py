@@ -341,3 +341,30 @@ def test_pinned_hinge_factor_on_discrete_tracks(name, timoshenko, euler):
             assert abs(rb.receptance(hinged, [0.0], where).values[0]) / plain == pytest.approx(
                 factor, abs=5e-4
             )
+
+
+@pytest.mark.parametrize("name", ["ballast", "rheda2000"])
+def test_element_columns_are_the_effective_stiffness_solves_truncated_at_round_off(name):
+    # railbook.banded.element_columns: K_eff^-1 e_k of each element's 4 DOFs on a window of
+    # width W, each column whole wherever it exceeds 1e-15 of its peak; the same columns
+    # whether the first pass's solves are kept or solved again, in any batch size
+    from railbook import banded, integration
+
+    tm = assemble(name, 2)
+    c = integration.newmark_constants(5e-5)
+    L = banded.cholesky(tm.K + c[1] * tm.C + c[0] * tm.M, tm.bandwidth)
+    cols, lo = banded.element_columns(L, tm.elem_dofs)
+    n, W = tm.n_dof, cols.shape[2]
+    assert cols.shape == (len(tm.elem_dofs), 4, W) and W < n // 4  # a window, not the whole model
+    exact = scipy.linalg.cho_solve_banded((L, True), np.eye(n), check_finite=False)
+    for e in range(0, len(tm.elem_dofs), 7):
+        for k, j in enumerate(tm.elem_dofs[e]):
+            full = exact[:, j]
+            inside = np.zeros(n, bool)
+            inside[lo[e] : lo[e] + W] = True
+            np.testing.assert_allclose(cols[e, k], full[inside], rtol=1e-12, atol=1e-12 * np.abs(full).max())
+            assert np.abs(full[~inside]).max(initial=0.0) < 1e-15 * np.abs(full).max()
+    for chunk in (256, 37):
+        again = banded.element_columns(L, tm.elem_dofs, chunk=chunk, keep_bytes=0)
+        np.testing.assert_array_equal(again[0], cols)
+        np.testing.assert_array_equal(again[1], lo)
