@@ -136,6 +136,11 @@ class CacheFolder:
         self.shown, self.what = os.fspath(path), what
         self.read_only = ""  # why nothing can be written here ("" : it can)
         self._written = set()  # the keys put by this object
+        if p.is_dir() and (p / "zarr.json").exists():  # its case files would land in the store
+            raise ValueError(
+                f"{what} = {self.shown!r} is not allowed; it is a Zarr store (a sweep's store= ), not a "
+                "cache folder"
+            )
         if p.is_dir():
             try:
                 files.check_folder(p, what)

@@ -164,6 +164,26 @@ def _bool(text: str) -> bool:
     raise argparse.ArgumentTypeError(f"invalid boolean value: {text!r} (true or false)")
 
 
+def _word_or_metres(name: str, words: tuple):
+    """The reader of an option that is one of ``words`` (any case) or a number of metres;
+    "none" stands for None (passage_options)."""
+
+    def read(text: str):
+        t = text.strip().lower()
+        if t in words:
+            return t
+        try:
+            return float(text)
+        except ValueError:
+            allowed = " or ".join(repr(w) for w in words)
+            raise argparse.ArgumentTypeError(
+                f"{name} = {text!r} is not allowed; it must be {allowed} or a number [m]"
+            ) from None
+
+    read.__name__ = name  # argparse's messages name the reader
+    return read
+
+
 #: how the command line reads each option's value: (type, choices, metavar); options that
 #: take several values (vehicle: one per car; wheel_defects: several flats) are marked in
 #: _MANY. tests/test_cli.py fails if a passage option has no entry here.
@@ -186,8 +206,8 @@ CLI_TYPES = {
     "element_correction": (_bool, None, "true|false"),
     "steps_per_period": (int, None, None),
     "contact_input": (str, ("auto", "trajectory", "profile"), None),
-    "run_in": (lambda t: t if t == "auto" else float(t), None, "auto|M"),
-    "window": (lambda t: t if t in ("auto", "none") else float(t), None, "auto|M"),
+    "run_in": (_word_or_metres("run_in", ("auto",)), None, "auto|M"),
+    "window": (_word_or_metres("window", ("auto", "none")), None, "auto|none|M"),
 }
 #: options whose single value is several words on the command line
 _MANY = {"vehicle", "wheel_defects"}
@@ -255,6 +275,9 @@ def passage_options(args, sweep: bool = False) -> dict:
             value = [_wheel_flat(t) for t in value]
         elif isinstance(value, list) and len(value) == 1:  # several words: a list (a dimension
             value = value[0]  # of a sweep; simulate's vehicles: one per car)
+        if o.name == "window":  # "none": the whole route
+            value = [None if v == "none" else v for v in value] if isinstance(value, list) else value
+            value = None if value == "none" else value
         out[o.name] = value
     return out
 

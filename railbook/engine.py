@@ -365,6 +365,8 @@ def check_run_arguments(executor, jobs, progress, group_size) -> int:
     checks.integer("group_size", group_size, 1, 1000)
     if executor is not None and not isinstance(executor, cf.Executor):
         checks.refuse("executor", executor, "a concurrent.futures.Executor or None")
+    if executor is not None and jobs is not None:
+        checks.refuse("jobs", jobs, "None with an executor (its workers are the executor's)")
     if progress is not None and not callable(progress) and not isinstance(progress, (bool, np.bool_)):
         checks.refuse("progress", progress, "True, False, None or a callable(done, total, cached)")
     return int(jobs) if jobs else available_cores()
@@ -443,6 +445,8 @@ def _run(grid, store, executor, workers, progress, group_size, stop):
             for idx in idxs:
                 store.put(key, case, rec, idx)
     todo = [(idxs, key, case) for key, (case, idxs) in pending.items()]
+    if own and hasattr(store, "forget"):  # cases done with other keys: cleared before computing
+        store.forget([idx for idxs, _, _ in todo for idx in idxs])
     if store is not None and hasattr(store, "refuse_missing"):
         store.refuse_missing(len(todo), len(todo) + len(found))
     show = sys.stderr.isatty() if progress is None else progress
@@ -469,10 +473,13 @@ def _run(grid, store, executor, workers, progress, group_size, stop):
         if executor is None:
             pool = executor = process_pool(min(workers, len(groups)))
         try:
-            futures = {
-                executor.submit(run_groups, [[item[2] for item in g] for g in task]): task
-                for task in tasks(groups, workers, int(group_size))
-            }
+            try:
+                futures = {
+                    executor.submit(run_groups, [[item[2] for item in g] for g in task]): task
+                    for task in tasks(groups, workers, int(group_size))
+                }
+            except RuntimeError as exc:  # an executor shut down takes no work
+                checks.refuse("executor", executor, f"an executor that takes work (it says: {exc})")
             pending_f = set(futures)
             while pending_f:
                 done, pending_f = cf.wait(pending_f, timeout=0.2, return_when=cf.FIRST_COMPLETED)

@@ -728,5 +728,20 @@ def run_chunk(trk, veh, con, exc, st, wk, out, chunk, dt) -> State:
     lanes = st.u.shape[1]
     ltag = (0,) if lanes == 1 else ()  # one lane: a constant of the compiled loop
     vtag = (0,) if len(trk.void) else ()  # voids: their code compiled only for tracks that have them
-    U, Up = _step_loop(trk, veh, con, exc, st, wk, out, chunk, float(dt), newmark_constants(dt), ltag, vtag)
+    c = newmark_constants(dt)
+    try:
+        U, Up = _step_loop(trk, veh, con, exc, st, wk, out, chunk, float(dt), c, ltag, vtag)
+    except SystemError as error:
+        raise signal_in(error) from None
     return st._replace(u=U, u_prev=Up)
+
+
+def signal_in(error: SystemError) -> BaseException:
+    """The KeyboardInterrupt (Ctrl-C, or the command line's SIGTERM) that ``error`` wraps, else
+    ``error`` itself: a signal whose handler raises while numba's compiled loop calls back into
+    Python (unpickling a constant) comes out as a SystemError ("returned a result with an
+    exception set"), the interrupt in its chain."""
+    cause = error
+    while cause is not None and not isinstance(cause, KeyboardInterrupt):
+        cause = cause.__cause__ or cause.__context__
+    return error if cause is None else cause

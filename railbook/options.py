@@ -174,13 +174,13 @@ def _steps_per_period(value):
 
 
 def _run_in(value):
-    if value == "auto":
+    if isinstance(value, str) and value == "auto":
         return value
     return checks.number(
         "run_in",
         value,
         "m",
-        '"auto" or a distance in [0, 5000] m (0: the paper\'s static start)',
+        '"auto" or a distance in [0, 5000] (0: the paper\'s static start)',
         lo=0.0,
         hi=5000.0,
     )
@@ -191,10 +191,10 @@ def _contact_input(value):
 
 
 def _window(value):
-    if value is None or value == "auto":
+    if value is None or (isinstance(value, str) and value == "auto"):
         return value
     return checks.number(
-        "window", value, "m", 'None (the whole route), "auto" or a margin in [5, 500] m', lo=5.0, hi=500.0
+        "window", value, "m", 'None (the whole route), "auto" or a margin in [5, 500]', lo=5.0, hi=500.0
     )
 
 

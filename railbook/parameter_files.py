@@ -197,12 +197,13 @@ _NAME_RULE = (
 
 def _resolve(spec, folder: Path, kind: str, cls: type) -> Path:
     """The file of a bundled name or a path (rule: module docstring)."""
-    known = ", ".join(_list(folder))
+    names = _list(folder)
+    known = ", ".join(names)
     if isinstance(spec, os.PathLike):
         path, rule = Path(spec), "a Path is always read as a path"
     elif isinstance(spec, str):
         if not _looks_like_path(spec):
-            if spec in _list(folder):
+            if spec in names:
                 return folder / f"{spec}.toml"
             hint = ""
             if spec.strip() and (Path(spec).exists() or Path(f"{spec}.toml").exists()):
@@ -225,7 +226,18 @@ def _resolve(spec, folder: Path, kind: str, cls: type) -> Path:
 
 
 def _list(folder: Path) -> list[str]:
-    return sorted(p.stem for p in folder.glob("*.toml"))
+    """The stems of the folder's TOML files (listed again only when the folder changes: a
+    sweep of 10^5 cases resolves its track and vehicle names 10^5 times)."""
+    try:
+        stamp = folder.stat().st_mtime_ns
+    except OSError:
+        stamp = None
+    return list(_listed(folder, stamp))
+
+
+@functools.lru_cache(maxsize=16)
+def _listed(folder: Path, stamp) -> tuple:
+    return tuple(sorted(p.stem for p in folder.glob("*.toml")))
 
 
 def list_tracks() -> list[str]:

@@ -201,6 +201,27 @@ class ZarrStore:
             "sleeper0": self.lo,
         }
 
+    def forget(self, indices) -> None:
+        """Clear the cases at ``indices`` that are done with another key (a changed option, such
+        as the window or a track's parameter under its old name): their results NaN and not
+        done, written before anything is computed, so that a sweep interrupted before it
+        recomputes them leaves no stale result marked done among the new ones."""
+        if self.read_only:
+            return
+        stale = [index for index in indices if self.done[index]]
+        for index in stale:
+            block, local = self._block(index)
+            for a in block.data.values():
+                a[local] = np.nan
+            block.done[local] = False
+            block.keys[local] = 0
+            block.dirty = True
+            self.done[index] = False
+            self.keys[index] = 0
+            self._bound_memory()
+        if stale:
+            self.flush()
+
     def put(self, key: str, case, record: dict, index) -> None:
         """Keep a finished case at ``index`` (in its block; written as module docstring says)."""
         from .engine import ARRAYS, SUMMARY

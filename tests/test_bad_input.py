@@ -114,6 +114,12 @@ SIMULATE = [
     ({"element_correction": 0}, r"element_correction = 0 is not allowed; it must be True or False"),
     ({"steps_per_period": 1}, r"steps_per_period = 1 is not allowed; it must be an integer >= 2"),
     ({"steps_per_period": 2.5}, r"steps_per_period = 2.5 is not allowed"),
+    (
+        {"window": np.array([20.0, 30.0])},
+        r"^window = array\(\[20., 30.\]\) is not allowed; .*\[5, 500\] \[m\]$",
+    ),
+    ({"window": np.array(["auto"])}, r"^window = array\(\['auto'\]"),
+    ({"run_in": np.array([0.0, 10.0])}, r"^run_in = array\(\[ 0., 10.\]\) is not allowed"),
 ]
 
 

@@ -128,3 +128,39 @@ def test_bad_option_names_the_option():
         ValueError, match=r"element_correction = 'yes' is not allowed; it must be True or False"
     ):
         rb.make_case(element_correction="yes")
+
+
+def test_the_command_line_reads_window_none_and_auto_in_any_case():
+    parser = cli.build_parser()
+    for words, window in (
+        (["--window", "none"], None),
+        (["--window", "AUTO"], "auto"),
+        (["--window", "30"], 30.0),
+    ):
+        args = parser.parse_args(["simulate", *words])
+        assert cli.passage_options(args)["window"] == window
+    args = parser.parse_args(["sweep", "--window", "none", "20"])
+    assert cli.passage_options(args, sweep=True)["window"] == [None, 20.0]
+    with pytest.raises(SystemExit):
+        parser.parse_args(["simulate", "--window", "wide"])
+
+
+def test_a_signal_inside_the_compiled_loop_comes_out_as_the_interrupt():
+    # numba reports a KeyboardInterrupt raised while its loop calls back into Python as a
+    # SystemError ("returned a result with an exception set"): railbook.integration.signal_in
+    # finds the interrupt in the chain (the command line's SIGTERM is one too)
+    from railbook.integration import signal_in
+
+    stop = cli.Terminated()
+    try:
+        try:
+            raise stop
+        except KeyboardInterrupt:
+            raise SystemError("returned a result with an exception set") from None
+    except SystemError as error:
+        wrapped = error
+    wrapped.__context__ = SystemError("an outer one")
+    wrapped.__context__.__context__ = stop
+    assert signal_in(wrapped) is stop
+    plain = SystemError("a bug")
+    assert signal_in(plain) is plain

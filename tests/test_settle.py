@@ -7,6 +7,8 @@ short and the days few: most tests run the quarter bogie (two wheels 2.5 m apart
 line is enough); the full car (wheels over 19.9 m) where the car's own dynamics matter.
 """
 
+import dataclasses
+import shutil
 import warnings
 
 import numpy as np
@@ -196,6 +198,23 @@ def test_resume_gives_the_uninterrupted_result(transition, tmp_path):
     with pytest.warns(RuntimeWarning, match="corrupted"):
         third = rb.settle(transition, bogie(), LAW, 1.0, max_increment=0.5e-3, cache=tmp_path)
     xr.testing.assert_identical(third, whole)
+    # so is a step cut short (a damaged zip), or one copied into another's place (its days
+    # do not grow)
+    step2 = folder / "step-00002.npz"
+    for damage in (
+        lambda: step2.write_bytes(step2.read_bytes()[:100]),
+        lambda: shutil.copy(folder / "step-00001.npz", step2),
+    ):
+        damage()
+        with pytest.warns(RuntimeWarning, match="step-00002.npz is corrupted"):
+            again = rb.settle(transition, bogie(), LAW, 1.0, max_increment=0.5e-3, cache=tmp_path)
+        xr.testing.assert_identical(again, whole)
+    # a file where the run's folder of steps belongs is refused, naming the cache
+    key_folder = tmp_path.parent / f"{tmp_path.name}-other"
+    key_folder.mkdir()
+    (key_folder / f"settle-{'ab' * 16}").write_text("")
+    with pytest.raises(ValueError, match="^cache = .* is not allowed"):
+        st._Steps(key_folder, "ab" * 32)
     # another argument is another run
     other = rb.settle(transition, bogie(), LAW, 1.0, max_increment=0.4e-3, cache=tmp_path)
     assert len(list(tmp_path.iterdir())) == 2 and other.attrs["steps"] != whole.attrs["steps"]
@@ -222,6 +241,13 @@ def test_result_layout_and_two_traffic_types(transition):
     [
         (lambda: rb.traffic(per_day=0), "per_day = 0 is not allowed"),
         (lambda: rb.traffic(per_day=-3), "per_day"),
+        (lambda: rb.traffic(per_day=1e300), r"per_day = 1e\+300 is not allowed.*<= 10000"),
+        (lambda: rb.settle("ballast", dataclasses.replace(bogie(), per_day=0.0), LAW, 1), "per_day = 0.0"),
+        (lambda: rb.settle("ballast", bogie(), LAW, 1, progress=lambda: None), r"taking \(day, days, step\)"),
+        (
+            lambda: rb.settle("ballast", bogie(), LAW, 1, feedback=False, max_force_change="x"),
+            "max_force_change",
+        ),
         (lambda: rb.traffic(speed=600.0), "speed"),
         (lambda: rb.traffic(model="tram"), "model = 'tram'"),
         (lambda: rb.traffic(cars=0), "cars = 0"),
@@ -267,6 +293,12 @@ def test_unknown_law_parameter_and_cache_file(tmp_path):
     f.write_text("")
     with pytest.raises(ValueError, match="cache"):
         rb.settle("ballast", bogie(), LAW, 1.0, cache=f)
+
+
+def test_a_laws_refusal_names_the_lines_sleeper(transition):
+    first = int(np.flatnonzero(transition.segment_of_support == 1)[0])  # the first slab sleeper
+    with pytest.raises(ValueError, match=rf"at day 0.*forces = .* at \(traffic=0, sleeper={first}\)"):
+        rb.settle(transition, bogie(), {"ballast": LAW, "rheda2000": rb.varandas(max_force=3000.0)}, 0.1)
 
 
 def test_nan_forces_are_refused_by_the_law(monkeypatch):

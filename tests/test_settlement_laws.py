@@ -435,6 +435,10 @@ BAD_ARGUMENTS = [
     (varandas, "levels", 2.5, "a whole number >= 1"),
     (varandas, "max_force", -3e5, r"a finite number > 0 \[N\]"),
     (varandas, "alpha", True, "a finite number > 0"),
+    (varandas, "alpha", 1e300, "a finite number > 0 and <= 10"),
+    (varandas, "beta", 1e6, "a finite number > 0 and <= 10"),  # its power sums' cost grows with beta
+    (varandas, "levels", 10**12, "a whole number >= 1 and <= 100000"),
+    (li_selig, "sublayers", 1e300, "a whole number >= 1 and <= 100000"),
     (varandas, "beta", "0.8", "a finite number > 0"),
     (li_selig, "soil", "SW", "one of CH, CL, MH, ML"),
     (li_selig, "a", -1.0, "a finite number > 0"),
@@ -468,7 +472,7 @@ def test_bad_factory_arguments(factory, name, value, allowed):
 def test_the_message_form_and_unknown_arguments():
     with pytest.raises(ValueError) as info:
         varandas(alpha=-1)
-    assert str(info.value) == "alpha = -1 is not allowed; it must be a finite number > 0"
+    assert str(info.value) == "alpha = -1 is not allowed; it must be a finite number > 0 and <= 10"
     with pytest.raises(TypeError, match="delta"):
         varandas(delta=1.0)
     with pytest.raises(TypeError, match="law = "):
@@ -533,3 +537,35 @@ def test_bad_input_to_increment(name):
         law.increment({"x": np.zeros(3)}, np.ones((1, 3)), [1])
     with pytest.raises(ValueError, match=r"^n_sleepers = 0 is not allowed"):
         law.initial_state(0)
+
+
+def test_bad_arrays_labels_and_overflow_in_accumulate():
+    law = varandas()
+    peak = xr.DataArray(
+        [[60e3, 80e3, 100e3], [40e3, 50e3, 70e3]], dims=("traffic", "sleeper"), coords={"traffic": ["a", "b"]}
+    )
+    real = "a real number or an array of them"
+    for cycles in ("1e6", True, None, ["1e6", "2"], [1.0, None], np.array([True, False]), 1e6 + 0j):
+        with pytest.raises(ValueError, match=rf"^cycles = .* is not allowed; it must be {real}"):
+            accumulate(law, peak, cycles)
+    for forces in (peak.astype(bool), peak.astype(str)):
+        with pytest.raises(ValueError, match="^peak_force = .* is not allowed"):
+            accumulate(law, forces, 1e6)
+    with pytest.raises(ValueError, match=r"^peak_force = <traffic \['a', 'a'\]>.*distinct"):
+        accumulate(law, peak.assign_coords(traffic=["a", "a"]), 1e6)
+    wide = xr.DataArray([1.0, 2.0, 3.0], dims="traffic", coords={"traffic": ["a", "b", "c"]})
+    with pytest.raises(ValueError, match=r"^cycles = .*and no others"):
+        accumulate(law, peak, wide)
+    with pytest.raises(ValueError, match=r"^cycles = .*distinct"):
+        accumulate(law, peak, wide.assign_coords(traffic=["a", "b", "b"]))
+    with pytest.raises(ValueError, match="^peak_force = <DataArray of shape \\(0, 3\\)>"):
+        accumulate(law, peak.isel(traffic=slice(0, 0)), 1e6)
+    # parameters that overflow under these forces: refused, not NaN or inf
+    with np.errstate(all="ignore"):
+        for p, cycles in ((varandas(F0=1e-300), 1e6), (sato(reference_force=1e-300), 1e6), (sato(), 1e308)):
+            with pytest.raises(ValueError, match=rf"^the law {type(p).__name__}\(.*non-finite|overflow"):
+                accumulate(p, peak, cycles)
+    # a law's state: counts of cycles, never negative
+    state = law.initial_state(3)
+    with pytest.raises(ValueError, match=r"^state\['counts'\] = .*counts >= 0"):
+        law.increment({"counts": state["counts"] - 1.0}, peak.values, [1.0, 1.0])

@@ -191,6 +191,18 @@ def test_bad_sweep_input(kwargs, pattern):
         rb.sweep(**{**SMALL, **kwargs})
 
 
+def test_an_executor_with_jobs_or_shut_down_is_refused():
+    import concurrent.futures as cf
+
+    with cf.ThreadPoolExecutor(1) as ex:
+        with pytest.raises(ValueError, match=r"^jobs = 2 is not allowed; it must be None with an executor"):
+            rb.sweep(**SMALL, executor=ex, jobs=2)
+    with pytest.raises(
+        ValueError, match=r"^executor = .* is not allowed; it must be an executor that takes work"
+    ):
+        rb.sweep(**SMALL, executor=ex)  # shut down by its with block
+
+
 def test_cli(tmp_path):
     from railbook.cli import main, parse_speeds
 

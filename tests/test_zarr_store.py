@@ -106,6 +106,31 @@ def test_killed_sweep_resumes(tmp_path, monkeypatch, reference):
     xr.testing.assert_identical(ds, reference)
 
 
+def test_an_interrupted_rerun_with_a_changed_option_leaves_no_stale_case_done(tmp_path, reference):
+    # the whole route in place of moving windows (an option that is no coordinate): every case
+    # has another key; interrupted after two, the store holds those two and NaN, never a
+    # result of the earlier run marked done
+    path = tmp_path / "s.zarr"
+    rb.sweep(**SMALL, store=path, jobs=1)
+
+    def stop_after_two(done, total, cached):
+        if done >= 2:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        rb.sweep(**SMALL, store=path, jobs=1, group_size=1, window=None, progress=stop_after_two)
+    whole = rb.sweep(**SMALL, jobs=1, window=None)
+    with warnings.catch_warnings():
+        warnings.simplefilter("ignore", UserWarning)
+        back = xr.open_zarr(path, consolidated=False).load()
+        done = xr.open_zarr(path, group="progress", consolidated=False).done.values
+    assert 2 <= done.sum() < done.size
+    daf = back.daf_contact.values
+    np.testing.assert_array_equal(daf[done], whole.daf_contact.values[done])
+    assert np.isnan(daf[~done]).all() and not np.isin(daf, reference.daf_contact.values[~done]).any()
+    xr.testing.assert_identical(rb.sweep(**SMALL, store=path, jobs=1, window=None), whole)
+
+
 def test_corrupted_chunk_is_recomputed(tmp_path, monkeypatch, reference):
     monkeypatch.setattr(zs, "CHUNK_BYTES", 8)  # a chunk per case
     path = tmp_path / "s.zarr"
@@ -148,6 +173,8 @@ def test_refusals(tmp_path):
     (tmp_path / "full" / "a.txt").write_text("x")
     with pytest.raises(ValueError, match="not a Zarr store"):
         rb.sweep(**one, store=tmp_path / "full", jobs=1)
+    with pytest.raises(ValueError, match=r"^cache = .* is not allowed; it is a Zarr store"):
+        rb.sweep(**one, cache=path, jobs=1)  # its case files would land among the store's
 
 
 def test_case_chunks():

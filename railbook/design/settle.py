@@ -34,12 +34,15 @@ from __future__ import annotations
 
 import dataclasses
 import hashlib
+import inspect
 import io
 import json
 import math
 import sys
 import time
 import warnings
+import zipfile
+import zlib
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -67,6 +70,8 @@ MAX_INCREMENT = 0.5e-3
 #: the allowed change; a change that a step of half the bound or less leaves above JUMP x
 #: itself is a jump, and taken)
 MAX_FORCE_CHANGE, MIN_BOUND, SAFETY, JUMP = 0.1, 1.0 / 64, 0.8, 0.7
+#: the most trains a day of a traffic type [1/day] (one every 9 s: beyond any line's capacity)
+MAX_PER_DAY = 1.0e4
 #: what is flagged in every result (docs/model.md, "Settlement")
 FLAGGED = (
     "one simulated car stands for its train (the train's axles count the cycles, each at the "
@@ -181,9 +186,11 @@ def traffic(
         "per_day",
         per_day,
         "1/day",
-        "a finite number > 0 (trains a day; a traffic type without trains settles nothing)",
+        f"a finite number > 0 and <= {MAX_PER_DAY:g} (trains a day, one every 9 s at most; a traffic "
+        "type without trains settles nothing)",
         lo=0.0,
         lo_open=True,
+        hi=MAX_PER_DAY,
     )
     checks.choice("profile", profile, PROFILES)
     check_seed(seed)
@@ -225,6 +232,9 @@ def _traffics(value) -> tuple:
     )
     if not items or not all(isinstance(t, Traffic) for t in items):
         checks.refuse("traffic", value, "a railbook.traffic(...) or a non-empty list of them")
+    # each checked again as railbook.traffic checks it (a Traffic changed with
+    # dataclasses.replace has not been)
+    items = [traffic(**{f.name: getattr(t, f.name) for f in dataclasses.fields(t)}) for t in items]
     names = [t.name for t in items]
     if len(set(names)) != len(names):
         checks.refuse("traffic", names, "traffic types of distinct names (traffic(name=...))")
@@ -303,6 +313,10 @@ class _Steps:
         if folder is not None:
             root = files.check_folder(folder, "cache", create=True)
             self.folder = root / f"settle-{key[:32]}"
+            if self.folder.exists() and not self.folder.is_dir():
+                checks.refuse(
+                    "cache", str(folder), f"a folder where {self.folder.name} (this run's steps) is no file"
+                )
             self.folder.mkdir(exist_ok=True)
         self.key = key
 
@@ -328,7 +342,10 @@ class _Steps:
                 ok = str(arrays.pop("key")) == self.key and str(arrays.pop("checksum")) == self._digest(
                     arrays
                 )
-            except (OSError, ValueError, KeyError, EOFError):
+                # a step file copied or moved into another's place: the days must grow from 0
+                day = float(arrays["day"])
+                ok = ok and (day > float(rows[-1]["day"]) if rows else day == 0.0)
+            except (OSError, ValueError, KeyError, EOFError, zipfile.BadZipFile, zlib.error):
                 ok = False
             if not ok:
                 warnings.warn(
@@ -462,15 +479,26 @@ def settle(
     bound = checks.number("max_increment", max_increment, "m", "a finite number > 0", lo=0.0, lo_open=True)
     force_tol = (
         math.inf
-        if max_force_change is None or not feedback
+        if max_force_change is None
         else checks.number(
             "max_force_change", max_force_change, "", "None or a finite number > 0", lo=0.0, lo_open=True
         )
     )
+    if not feedback:  # the one-way method's forces never change: only the bound steps
+        force_tol = math.inf
     max_steps = checks.integer("max_steps", max_steps, 1, 10**6)
     epb = ELEMENTS_PER_BAY if elements_per_bay is None else check_elements_per_bay(elements_per_bay)
     if progress is not None and not callable(progress) and not isinstance(progress, (bool, np.bool_)):
         checks.refuse("progress", progress, "True, False, None or a callable(day, days, step)")
+    if callable(progress):
+        try:
+            inspect.signature(progress).bind(0.0, 1.0, 0)
+        except TypeError:
+            checks.refuse("progress", progress, "a callable taking (day, days, step)")
+        except ValueError:  # a callable without a signature (a builtin): called as it is
+            pass
+    if cache is not None:  # refused now, not after the passages are built
+        files.check_folder(cache, "cache", create=True)
     scheme = checks.choice("scheme", scheme, SCHEMES)
     if not feedback:  # the one-way method's forces never change: nothing to predict
         scheme = "explicit"

@@ -99,6 +99,8 @@ def increments(groups, row, forces, cycles, n):
     ds, states = np.zeros(n), []
     for (p, idx), state in zip(groups, row["states"]):
         try:
+            # the law's own limits on the forces, named at the line's sleeper (not the group's)
+            p._check_forces(forces[:, idx], "forces", {"traffic": None, "sleeper": idx.tolist()})
             d, st = p.increment(state, forces[:, idx], cycles)
         except ValueError as exc:
             raise ValueError(
@@ -115,8 +117,13 @@ def _implicit(groups, row, forces, cycles, n, J: Sensitivity, bound: float):
     mean = float(np.mean(forces))
     eps = DERIVATIVE_SHIFT * mean if mean > 0 else 1.0
     reached = np.min(forces, axis=0) >= UNREACHED * mean
-    g1, _ = increments(groups, row, forces + eps, cycles, n)
-    D = np.where(reached, (g1 - g0) / eps, 0.0)
+    try:
+        g1, _ = increments(groups, row, forces + eps, cycles, n)
+        slope = (g1 - g0) / eps
+    except ValueError:  # the shifted forces beyond a law's range (its max_force): downward
+        g1, _ = increments(groups, row, np.maximum(forces - eps, 0.0), cycles, n)
+        slope = (g0 - g1) / eps
+    D = np.where(reached, slope, 0.0)
     ds = J.solve(D, g0)
     for _ in range(NEWTON):
         pred = np.maximum(forces + np.where(reached, J.apply(ds), 0.0)[None, :], 0.0)
@@ -181,7 +188,13 @@ def step(groups, row, per_day, remaining, bound, n, guess=None, J=None):
             hi = (dt, m)
             his.append(hi)
         dt = None
-    return best if lo is not None else (hi[0], *trial(hi[0])[1:])  # pragma: no cover
+    if lo is not None:
+        return best
+    raise RuntimeError(  # every trial settled more than the bound, or beyond the law's forces
+        f"at day {row['day']:g}, no step of the days settles at most max_increment = {bound:g} m "
+        f"within the forces the law takes: even {hi[0]:.3g} days give {hi[1]:.3g} m; the traffic "
+        "(trains a day, axles) or the law's parameters are far beyond their range"
+    )
 
 
 def force_change(predicted, new, where) -> float:

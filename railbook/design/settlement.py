@@ -50,6 +50,13 @@ from .settlement_inputs import (
 
 __all__ = ["LiSelig", "Sato", "Shenton", "Varandas", "accumulate", "li_selig", "sato", "shenton", "varandas"]
 
+#: the largest exponents alpha and beta of Varandas's law (0.6 and 0.82 by default; the cost of
+#: its power sums grows with beta)
+MAX_EXPONENT = 10.0
+#: the most load levels (Varandas) and sublayers (Li & Selig) of a law (300 and 40 by default;
+#: the state holds levels x sleepers numbers)
+MAX_LEVELS = 100_000
+
 
 # ---------------------------------------------------------------------------------------------
 # sums of n^-beta
@@ -139,11 +146,26 @@ class _Law:
     def _n_sleepers(self, state) -> int:
         if not isinstance(state, dict) or set(state) != set(self._state_keys):
             _refuse("state", state, f"a dict with the keys {self._state_keys} (from initial_state())")
-        n = np.shape(state[self._state_keys[0]])[-1]
+        n = np.shape(state[self._state_keys[0]])[-1] if np.ndim(state[self._state_keys[0]]) else 0
         for k, shape in self._state_shapes(n).items():
             if np.shape(state[k]) != shape:
                 _refuse("state", f"<{k} of shape {np.shape(state[k])}>", f"{k} of shape {shape}")
+            a = _float_array(f"state[{k!r}]", state[k])
+            if not np.all(np.isfinite(a) & (a >= 0)):  # cycles counted: finite, never negative
+                _refuse(f"state[{k!r}]", "<an array with negative or non-finite entries>", "counts >= 0")
         return n
+
+    def _finite(self, ds):
+        """``ds`` if every increment is finite, else ValueError naming the law (its parameters
+        overflow under these forces and cycles)."""
+        bad = ~np.isfinite(ds)
+        if bad.any():
+            j = int(np.argmax(bad))
+            raise ValueError(
+                f"the law {self!r} gives the settlement increment {float(ds[j])!r} at sleeper {j} (and "
+                f"{int(bad.sum()) - 1} more): its parameters overflow under these forces and cycles"
+            )
+        return ds
 
     def _check_forces(self, forces, name, labels):
         """Law-specific limits on the forces (none by default)."""
@@ -168,7 +190,8 @@ class _Law:
         n = self._n_sleepers(state)
         f, c = _step_inputs(forces, cycles, n)
         self._check_forces(f, "forces", {"traffic": None, "sleeper": None})
-        return self._step(state, f, c)
+        ds, after = self._step(state, f, c)
+        return self._finite(ds), after
 
 
 @dataclass(frozen=True)
@@ -254,12 +277,14 @@ class Varandas(_Law):
 
     def __post_init__(self):
         set_ = functools.partial(object.__setattr__, self)
-        set_("alpha", _number("alpha", self.alpha))
-        set_("beta", _number("beta", self.beta))
+        # (exponents beyond 10: a power of the load level far beyond any ballast's, and the
+        # power sums' cost grows with beta)
+        set_("alpha", _number("alpha", self.alpha, hi=MAX_EXPONENT))
+        set_("beta", _number("beta", self.beta, hi=MAX_EXPONENT))
         set_("gamma", _number("gamma", self.gamma, "m"))
         set_("N0", float(_whole("N0", self.N0)))
         set_("F0", _number("F0", self.F0, "N"))
-        set_("levels", _whole("levels", self.levels))
+        set_("levels", _whole("levels", self.levels, hi=MAX_LEVELS))
         set_("max_force", _number("max_force", self.max_force, "N"))
 
     @functools.cached_property
@@ -385,7 +410,7 @@ class LiSelig(_Law):
         set_("compressive_strength", _number("compressive_strength", self.compressive_strength, "Pa"))
         set_("depth", _number("depth", self.depth, "m", lo_open=False))
         set_("thickness", _number("thickness", self.thickness, "m"))
-        set_("sublayers", _whole("sublayers", self.sublayers))
+        set_("sublayers", _whole("sublayers", self.sublayers, hi=MAX_LEVELS))
         set_("support_width", _number("support_width", self.support_width, "m"))
         set_("support_length", _number("support_length", self.support_length, "m"))
 
@@ -694,6 +719,18 @@ def accumulate(law, peak_force, cycles):
         _refuse("peak_force", f"<{dims}>", "an xarray.DataArray with the dims (traffic, sleeper)", "N")
     peak_force = peak_force.transpose("traffic", "sleeper")
     n_traffic, n_sleepers = peak_force.shape
+    if not n_traffic or not n_sleepers:
+        _refuse(
+            "peak_force",
+            f"<DataArray of shape {peak_force.shape}>",
+            "one traffic type and one sleeper or more",
+        )
+    for name, a in (("peak_force", peak_force), ("cycles", cycles)):
+        if isinstance(a, xr.DataArray) and "traffic" in a.coords:
+            labels = a["traffic"].values.tolist()
+            labels = labels if isinstance(labels, list) else [labels]
+            if len(set(labels)) != len(labels):
+                _refuse(name, f"<traffic {labels}>", "distinct traffic labels")
 
     day = None
     if isinstance(cycles, xr.DataArray) and cycles.ndim > 0:
@@ -704,12 +741,15 @@ def accumulate(law, peak_force, cycles):
                 "a DataArray with the dims (traffic) or (day, traffic)",
             )
         if "traffic" in cycles.coords and "traffic" in peak_force.coords:
-            missing = set(peak_force["traffic"].values.tolist()) - set(cycles["traffic"].values.tolist())
-            if missing:
+            have, need = set(cycles["traffic"].values.tolist()), set(peak_force["traffic"].values.tolist())
+            missing, extra = sorted(need - have, key=str), sorted(have - need, key=str)
+            if missing or extra:
                 _refuse(
                     "cycles",
                     f"<traffic {cycles['traffic'].values.tolist()}>",
-                    f"counts for {sorted(missing)}",
+                    f"counts for {missing}"
+                    if missing
+                    else f"counts for peak_force's traffic types and no others ({extra} are none of them)",
                 )
             cycles = cycles.sel(traffic=peak_force["traffic"].values)
         if "day" in cycles.dims:
@@ -748,7 +788,7 @@ def accumulate(law, peak_force, cycles):
     total = np.zeros(n_sleepers)
     for i, counts in enumerate(per_day):
         ds, state = law._step(state, forces, counts)
-        total = total + ds
+        total = total + law._finite(ds)
         out[i] = total
     coords = {k: v for k, v in peak_force.coords.items() if v.dims == ("sleeper",)}  # labels, positions
     attrs = {"units": "m", "long_name": "settlement", "law": type(law).__name__}

@@ -82,10 +82,11 @@ def _number(name, value, unit="", *, lo=0.0, lo_open=True, hi=None):
     return float(value)
 
 
-def _whole(name, value, lo=1):
-    """A whole number >= lo (an int, or a float such as 1e6 with no fraction), else ValueError."""
-    if not (_is_real(value) and float(value).is_integer() and value >= lo):
-        _refuse(name, value, f"a whole number >= {lo}")
+def _whole(name, value, lo=1, hi=None):
+    """A whole number >= lo (and <= hi; an int, or a float such as 1e6 with no fraction), else
+    ValueError."""
+    if not (_is_real(value) and float(value).is_integer() and value >= lo and (hi is None or value <= hi)):
+        _refuse(name, value, f"a whole number >= {lo}" + (f" and <= {hi:g}" if hi is not None else ""))
     return int(value)
 
 
@@ -111,10 +112,20 @@ def _refuse_at(name, values, bad, labels, allowed, unit=""):
 
 
 def _float_array(name, value):
+    """``value`` as a float array, refused unless it holds real numbers (not booleans, text,
+    complex numbers or None, which numpy would turn into numbers or NaN)."""
     try:
-        return np.array(value, dtype=float)
+        a = np.asarray(value)
     except (TypeError, ValueError):
-        _refuse(name, value, "an array of numbers")
+        a = None
+    if a is None or a.dtype.kind not in "iuf":
+        shown = (
+            value
+            if a is not None and a.ndim == 0
+            else f"<{type(value).__name__} of {getattr(a, 'dtype', '?')}>"
+        )
+        _refuse(name, shown, "a real number or an array of them (not booleans, text, complex or None)")
+    return np.array(a, dtype=float)
 
 
 def _step_inputs(forces, cycles, n_sleepers, names=("forces", "cycles"), labels=None):
