@@ -277,6 +277,10 @@ def meta_or_empty(name: str) -> dict:
         return {}
 
 
+#: a grid of this many cases or more shows a bar while its cases are built, every so many
+GRID_BAR = 2000
+
+
 class Grid:
     """The cases of the product of ``dims`` over the fixed ``options``, built and checked.
 
@@ -286,7 +290,7 @@ class Grid:
     options : dict  passage options shared by every case (railbook.options)
     """
 
-    def __init__(self, dims, options: dict | None = None):
+    def __init__(self, dims, options: dict | None = None, progress=False):
         self.dims = tuple(dims)
         names = [d.name for d in self.dims]
         if len(set(names)) != len(names):
@@ -294,11 +298,20 @@ class Grid:
         self.options = dict(options or {})
         self.shape = tuple(len(d.values) for d in self.dims)
         self.cases = {}
-        for idx in itertools.product(*(range(n) for n in self.shape)):
+        # a large grid's cases take a while to build (some 0.25 ms each): a bar on stderr
+        # (``progress`` True; a callback counts the passages only)
+        show = progress is True or (isinstance(progress, np.bool_) and bool(progress))
+        big = show and self.size >= GRID_BAR
+        bar = Progress(self.size, 0, True, label="building cases", cached_part=False) if big else None
+        for k, idx in enumerate(itertools.product(*(range(n) for n in self.shape))):
             opts = dict(self.options)
             for d, i in zip(self.dims, idx):
                 d.apply(opts, d.values[i])
             self.cases[idx] = make_case(**opts)
+            if bar is not None and (k + 1) % GRID_BAR == 0:
+                bar.set(k + 1)
+        if bar is not None and self.size % GRID_BAR:
+            bar.set(self.size)
 
     @property
     def size(self) -> int:
@@ -312,8 +325,9 @@ class Grid:
 class Progress:
     """A one-line progress bar on stderr (``show``), or a callback(done, total, cached)."""
 
-    def __init__(self, total, cached, show, label="sweep"):
+    def __init__(self, total, cached, show, label="sweep", cached_part=True):
         self.total, self.done, self.cached = total, cached, cached
+        self.cached_part = cached_part  # "(n cached)" in the line
         self.callback = show if callable(show) else None
         self.enabled = bool(show) and self.callback is None
         self.label = label
@@ -322,6 +336,11 @@ class Progress:
 
     def step(self):
         self.done += 1
+        self._show()
+
+    def set(self, done):
+        """Show ``done`` of the total."""
+        self.done = done
         self._show()
 
     def _show(self):
@@ -340,7 +359,8 @@ class Progress:
         try:
             sys.stderr.write(
                 f"\r{self.label} [{'#' * fill}{'.' * (width - fill)}] {self.done}/{self.total} "
-                f"({self.cached} cached) {el:5.0f}s elapsed, eta {eta_s}"
+                + (f"({self.cached} cached) " if self.cached_part else "")
+                + f"{el:5.0f}s elapsed, eta {eta_s}"
             )
             if self.done >= self.total:
                 sys.stderr.write("\n")

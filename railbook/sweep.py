@@ -17,6 +17,7 @@ read lazily when it is large, so no record of the sweep is held in memory.
 from __future__ import annotations
 
 import inspect
+import sys
 
 from . import options as _options
 from ._version import __version__
@@ -214,7 +215,8 @@ def sweep(*args, **kwargs):
         store = store_arg if isinstance(store_arg, ZarrStore) else ZarrStore(store_arg, "store")
     else:
         store = cache if isinstance(cache, CacheFolder) or cache is None else CacheFolder(cache, "cache")
-    grid = engine.Grid(dims, fixed)
+    shown = sched["progress"]
+    grid = engine.Grid(dims, fixed, progress=sys.stderr.isatty() if shown is None else shown)
     ds = engine.run(grid, store=store, executor=executor, **sched)
     ds["speed_of_max_daf_contact"] = (
         ds["daf_contact"].idxmax("speed").assign_attrs(meta("speed_of_max_daf_contact"))

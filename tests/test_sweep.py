@@ -319,3 +319,24 @@ def test_models_and_vehicles_as_dimensions():
     assert single.model.ndim == 0 and str(single.model.values) == "car" and int(single.cars) == 2
     with pytest.raises(ValueError, match=r"model = \['car', 'car'\] must be distinct"):
         rb.sweep(tracks=("ballast",), model=["car", "car"])
+
+
+def test_a_large_grid_shows_its_cases_being_built(monkeypatch, capsys):
+    # railbook.engine.Grid: a bar on stderr every GRID_BAR cases (here 2 of 4) when progress is
+    # True; nothing when it is False or a callback (which counts the passages only)
+    import importlib
+
+    engine = importlib.import_module("railbook.engine")
+    sweep_module = importlib.import_module("railbook.sweep")
+    monkeypatch.setattr(engine, "GRID_BAR", 2)
+    dims = [
+        sweep_module._dimension("track", "track", ["ballast"]),
+        sweep_module._dimension("seed", "realization", [1, 2, 3, 4, 5]),
+    ]
+    engine.Grid(dims, {}, progress=True)
+    err = capsys.readouterr().err
+    assert "building cases" in err and "2/5 " in err and "4/5 " in err and err.count("5/5 ") == 1
+    assert err.endswith("\n") and "cached" not in err
+    for quiet in (False, lambda *a: None):
+        engine.Grid(dims, {}, progress=quiet)
+        assert capsys.readouterr().err == ""

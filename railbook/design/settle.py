@@ -315,7 +315,9 @@ class _Steps:
             self.folder = root / f"settle-{key[:32]}"
             if self.folder.exists() and not self.folder.is_dir():
                 checks.refuse(
-                    "cache", str(folder), f"a folder where {self.folder.name} (this run's steps) is no file"
+                    "cache",
+                    str(folder),
+                    f"a folder in which {self.folder.name} (this run's steps) is not a file",
                 )
             self.folder.mkdir(exist_ok=True)
         self.key = key
