@@ -499,14 +499,12 @@ def settle(
             checks.refuse("progress", progress, "a callable taking (day, days, step)")
         except ValueError:  # a callable without a signature (a builtin): called as it is
             pass
-    if cache is not None:  # refused now, not after the passages are built
-        files.check_folder(cache, "cache", create=True)
     scheme = checks.choice("scheme", scheme, SCHEMES)
     if not feedback:  # the one-way method's forces never change: nothing to predict
         scheme = "explicit"
-    dyn = _Dynamics(base, trafs, epb)  # every passage built and checked
     key = _key(base, trafs, groups, days, feedback, bound, force_tol, epb, scheme)
-    store = _Steps(cache, key)
+    store = _Steps(cache, key)  # the cache checked before the passages are built
+    dyn = _Dynamics(base, trafs, epb)  # every passage built and checked
     track = dyn.track
     per_day = np.array([t.cycles_per_day for t in trafs])
     n = base.n_supports

@@ -29,6 +29,8 @@ import math
 
 import numpy as np
 
+from .settlement_inputs import _step_inputs
+
 __all__ = ["SCHEMES", "Sensitivity", "force_change", "increments", "step"]
 
 #: the step schemes of railbook.settle (module docstring)
@@ -99,9 +101,13 @@ def increments(groups, row, forces, cycles, n):
     ds, states = np.zeros(n), []
     for (p, idx), state in zip(groups, row["states"]):
         try:
-            # the law's own limits on the forces, named at the line's sleeper (not the group's)
-            p._check_forces(forces[:, idx], "forces", {"traffic": None, "sleeper": idx.tolist()})
-            d, st = p.increment(state, forces[:, idx], cycles)
+            # Law.increment's checks of the forces and cycles, named at the line's sleeper (not
+            # the group's); the state is the loop's own, from the law
+            labels = {"traffic": None, "sleeper": idx}
+            f, c = _step_inputs(forces[:, idx], cycles, len(idx), labels=labels)
+            p._check_forces(f, "forces", labels)
+            d, st = p._step(state, f, c)
+            d = p._finite(d)
         except ValueError as exc:
             raise ValueError(
                 f"at day {row['day']:g}, the law {type(p).__name__} refuses the forces: {exc}"
