@@ -281,6 +281,31 @@ def meta_or_empty(name: str) -> dict:
 GRID_BAR = 2000
 
 
+#: the options that a sweep's attrs hold under names of their own (railbook.sweep: "model",
+#: "contact", "psd", "time_step", "elements_per_bay"; the vehicle by its parameters)
+NAMED_IN_ATTRS = ("model", "contact", "psd", "dt", "elements_per_bay", "vehicle")
+
+
+def option_attrs(options: dict) -> dict:
+    """``option.<name>`` attrs of a grid's fixed options (those no dimension varies), as given,
+    but those of :data:`NAMED_IN_ATTRS`: numbers as they are, text too, anything else (None,
+    booleans, tuples) as Python writes it, so that netCDF and Zarr keep them.
+
+    Examples
+    --------
+    >>> option_attrs({"window": "auto", "run_in": 0.0, "x_start": None, "contact": "hertz"})
+    {'option.window': 'auto', 'option.run_in': 0.0, 'option.x_start': 'None'}
+    """
+
+    def plain(value):
+        number = isinstance(value, (int, float, np.integer, np.floating))
+        if number and not isinstance(value, (bool, np.bool_)):
+            return value.item() if isinstance(value, np.generic) else value
+        return value if isinstance(value, str) else repr(value)
+
+    return {f"option.{k}": plain(v) for k, v in options.items() if k not in NAMED_IN_ATTRS}
+
+
 class Grid:
     """The cases of the product of ``dims`` over the fixed ``options``, built and checked.
 

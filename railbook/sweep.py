@@ -173,7 +173,9 @@ def sweep(*args, **kwargs):
         dims (track, profile, speed, realization[, model][, vehicle][, any option given a
         list]); variables railbook.engine.SUMMARY, and over (..., wheel) the per-wheel DAFs,
         over (..., sleeper) the largest force of every pad along the track; labels that do
-        not vary as scalar coordinates
+        not vary as scalar coordinates; attrs: the parameters of every track and vehicle, and
+        every option that no dimension varies, as given (``option.window``, ``option.run_in``,
+        ...; the contact law, PSD, time step and elements per bay under their own names)
     """
     from . import engine
     from .cache import CacheFolder
@@ -234,6 +236,7 @@ def sweep(*args, **kwargs):
         "railbook_version": __version__,
         "title": "railbook sweep",
     }
+    ds.attrs.update(engine.option_attrs(fixed))  # the options as given, that no dimension varies
     for idx in range(len(dims[0].values)):
         trk = grid.cases[(idx,) + (0,) * (len(dims) - 1)].track
         for k, v in as_dict(trk).items():

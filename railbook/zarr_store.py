@@ -173,6 +173,8 @@ class ZarrStore:
             )
         else:
             self._create(zarr, coords)
+        if not self.read_only:  # this run's options from the start (the rest when it ends: annotate)
+            self._put_attrs(zarr, engine.option_attrs(grid.options))
 
     def refuse_missing(self, missing: int, total: int) -> None:
         """ValueError (before computing) if the store is read-only and lacks cases."""
@@ -314,8 +316,14 @@ class ZarrStore:
                 overwrite=True,
             )
             a[...] = v.values
-        attrs = {k: _plain(v) for k, v in ds.attrs.items()}
-        if "coordinates" in g.attrs:  # xarray's list of the coordinates that are not dimensions
+        self._put_attrs(zarr, ds.attrs)
+
+    def _put_attrs(self, zarr, attrs) -> None:
+        """The store's attrs replaced by ``attrs`` (an earlier run's go; xarray's list of the
+        coordinates that are not dimensions stays)."""
+        g = zarr.open_group(self.path, mode="a")
+        attrs = {k: _plain(v) for k, v in attrs.items()}
+        if "coordinates" in g.attrs:
             attrs["coordinates"] = g.attrs["coordinates"]
         g.attrs.put(attrs)
 

@@ -295,9 +295,10 @@ def test_unknown_law_parameter_and_cache_file(tmp_path):
         rb.settle("ballast", bogie(), LAW, 1.0, cache=f)
 
 
-def test_a_laws_refusal_names_the_lines_sleeper(transition):
+def test_a_laws_refusal_names_the_lines_sleeper_and_the_traffic(transition):
     first = int(np.flatnonzero(transition.segment_of_support == 1)[0])  # the first slab sleeper
-    with pytest.raises(ValueError, match=rf"at day 0.*forces = .* at \(traffic=0, sleeper={first}\)"):
+    name = bogie().name
+    with pytest.raises(ValueError, match=rf"at day 0.*forces = .* at \(traffic='{name}', sleeper={first}\)"):
         rb.settle(transition, bogie(), {"ballast": LAW, "rheda2000": rb.varandas(max_force=3000.0)}, 0.1)
 
 
@@ -306,7 +307,8 @@ def test_nan_forces_are_refused_by_the_law(monkeypatch):
         return np.full((len(self.trafs), self.line.n_supports), np.nan)
 
     monkeypatch.setattr(st._Dynamics, "peaks", nan_peaks)
-    with pytest.raises(ValueError, match=r"at day 0.*forces = nan at \(traffic=0, sleeper=0\)"):
+    name = bogie().name
+    with pytest.raises(ValueError, match=rf"at day 0.*forces = nan at \(traffic='{name}', sleeper=0\)"):
         rb.settle("ballast", bogie(), LAW, 1.0)
 
 

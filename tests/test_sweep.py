@@ -49,6 +49,10 @@ def test_labels_and_values(reference):
         "sleeper": 151,
     }
     assert list(ds.realization.values) == [1, 2] and ds.speed.attrs["units"] == "km/h"
+    # the options no dimension varies, as given (a window, a run-in: no coordinate says them)
+    assert ds.attrs["option.window"] == "auto" and ds.attrs["option.run_in"] == "auto"
+    assert ds.attrs["option.steps_per_period"] == 10 and ds.attrs["option.element_correction"] == "True"
+    assert "option.contact" not in ds.attrs and ds.attrs["contact"] == "linear"
     for k in (
         "daf_contact",
         "daf_pad",

@@ -125,6 +125,9 @@ def test_an_interrupted_rerun_with_a_changed_option_leaves_no_stale_case_done(tm
         back = xr.open_zarr(path, consolidated=False).load()
         done = xr.open_zarr(path, group="progress", consolidated=False).done.values
     assert 2 <= done.sum() < done.size
+    # its attrs: this run's options from its start, nothing of the earlier run's
+    assert back.attrs["option.window"] == "None" and reference.attrs["option.window"] == "auto"
+    assert not [k for k in back.attrs if not k.startswith("option.")]
     daf = back.daf_contact.values
     np.testing.assert_array_equal(daf[done], whole.daf_contact.values[done])
     assert np.isnan(daf[~done]).all() and not np.isin(daf, reference.daf_contact.values[~done]).any()

@@ -507,6 +507,7 @@ def settle(
     dyn = _Dynamics(base, trafs, epb)  # every passage built and checked
     track = dyn.track
     per_day = np.array([t.cycles_per_day for t in trafs])
+    names = [t.name for t in trafs]  # a law's refusal names the traffic type
     n = base.n_supports
 
     def dynamics(rest, voided, day):
@@ -561,7 +562,7 @@ def settle(
         guess = last["day"] - rows[-2]["day"] if len(rows) > 1 else None
         b, rejected, before = float(last["bound"]), 0, math.inf
         while True:
-            dt, ds, states, predicted = step(groups, last, per_day, days - last["day"], b, n, guess, J)
+            dt, ds, states, predicted = step(groups, last, per_day, days - last["day"], b, n, guess, J, names)
             day = days if dt >= days - last["day"] else last["day"] + dt
             s = last["settlement"] + ds
             rest = track.rest(s, last["closed"])

@@ -96,14 +96,15 @@ class Sensitivity:
         return scipy.linalg.solve_banded((m, m), ab, r, check_finite=False)
 
 
-def increments(groups, row, forces, cycles, n):
-    """(settlement increment [m] (n,), the laws' states after it) under ``forces`` [N]."""
+def increments(groups, row, forces, cycles, n, names=None):
+    """(settlement increment [m] (n,), the laws' states after it) under ``forces`` [N];
+    ``names`` the traffic types' names, for a law's refusal (default: their indices)."""
     ds, states = np.zeros(n), []
     for (p, idx), state in zip(groups, row["states"]):
         try:
             # Law.increment's checks of the forces and cycles, named at the line's sleeper (not
-            # the group's); the state is the loop's own, from the law
-            labels = {"traffic": None, "sleeper": idx}
+            # the group's), and the traffic type by its name; the state is the loop's own
+            labels = {"traffic": names, "sleeper": idx}
             f, c = _step_inputs(forces[:, idx], cycles, len(idx), labels=labels)
             p._check_forces(f, "forces", labels)
             d, st = p._step(state, f, c)
@@ -117,24 +118,24 @@ def increments(groups, row, forces, cycles, n):
     return ds, states
 
 
-def _implicit(groups, row, forces, cycles, n, J: Sensitivity, bound: float):
+def _implicit(groups, row, forces, cycles, n, J: Sensitivity, bound: float, names=None):
     """(ds, states, forces predicted at the step's end) of ds = Delta(F + J ds)."""
-    g0, _ = increments(groups, row, forces, cycles, n)
+    g0, _ = increments(groups, row, forces, cycles, n, names)
     mean = float(np.mean(forces))
     eps = DERIVATIVE_SHIFT * mean if mean > 0 else 1.0
     reached = np.min(forces, axis=0) >= UNREACHED * mean
     try:
-        g1, _ = increments(groups, row, forces + eps, cycles, n)
+        g1, _ = increments(groups, row, forces + eps, cycles, n, names)
         slope = (g1 - g0) / eps
     except ValueError:  # the shifted forces beyond a law's range (its max_force): downward
-        g1, _ = increments(groups, row, np.maximum(forces - eps, 0.0), cycles, n)
+        g1, _ = increments(groups, row, np.maximum(forces - eps, 0.0), cycles, n, names)
         slope = (g0 - g1) / eps
     D = np.where(reached, slope, 0.0)
     ds = J.solve(D, g0)
     for _ in range(NEWTON):
         pred = np.maximum(forces + np.where(reached, J.apply(ds), 0.0)[None, :], 0.0)
         try:
-            g, states = increments(groups, row, pred, cycles, n)
+            g, states = increments(groups, row, pred, cycles, n, names)
         except ValueError:  # forces beyond the law's range: a step far too long
             return None, None, pred
         r = g - ds
@@ -144,11 +145,12 @@ def _implicit(groups, row, forces, cycles, n, J: Sensitivity, bound: float):
     return g, states, pred  # the law's own increment at the forces predicted
 
 
-def step(groups, row, per_day, remaining, bound, n, guess=None, J=None):
+def step(groups, row, per_day, remaining, bound, n, guess=None, J=None, names=None):
     """(days, settlement increment [m], law states, forces predicted at the step's end [N]) of
     the next step: its largest increment at most ``bound`` [m] (and at least STEP_FILL of it),
     or the remaining days if they settle less; ``J`` (a :class:`Sensitivity`): implicit,
-    None: explicit (the forces predicted are the step's start's).
+    None: explicit (the forces predicted are the step's start's); ``names`` the traffic types'
+    names (a law's refusal names them).
 
     The largest increment m(dt) grows with the days dt (every law's settlement grows with the
     cycles), about as a power of them: the next trial is the power law through the bracket's
@@ -158,9 +160,9 @@ def step(groups, row, per_day, remaining, bound, n, guess=None, J=None):
 
     def trial(dt):
         if J is None:
-            ds, states = increments(groups, row, forces, per_day * dt, n)
+            ds, states = increments(groups, row, forces, per_day * dt, n, names)
             return float(ds.max()), ds, states, forces
-        ds, states, pred = _implicit(groups, row, forces, per_day * dt, n, J, bound)
+        ds, states, pred = _implicit(groups, row, forces, per_day * dt, n, J, bound, names)
         return (math.inf if ds is None else float(ds.max())), ds, states, pred
 
     m, *out = trial(remaining)
