@@ -27,10 +27,13 @@ KW = dict(
 NEW = dict(run_in=0.0)
 
 
-#: the cold sweep on release 0.2 (its rb.sweep), the numba cache warmed first the same way
+#: the cold sweep on release 0.2 (its rb.sweep), the numba cache warmed first the same way; on
+#: a tree whose sweep has a run-in, without it, as here (0.2 had none)
 _BEFORE = """
-import tempfile, time, railbook as rb
+import inspect, tempfile, time, railbook as rb
 KW = {kw!r}
+if "run_in" in inspect.signature(rb.sweep).parameters:
+    KW["run_in"] = 0.0
 rb.sweep(**{{**KW, "profiles": ("D2",), "speeds": (360.0,), "seeds": (1, 2)}}, jobs=1, progress=False)
 with tempfile.TemporaryDirectory() as cache:
     t0 = time.perf_counter()
