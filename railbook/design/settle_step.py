@@ -29,8 +29,6 @@ import math
 
 import numpy as np
 
-from .settlement_inputs import _step_inputs
-
 __all__ = ["SCHEMES", "Sensitivity", "force_change", "increments", "step"]
 
 #: the step schemes of railbook.settle (module docstring)
@@ -102,13 +100,10 @@ def increments(groups, row, forces, cycles, n, names=None):
     ds, states = np.zeros(n), []
     for (p, idx), state in zip(groups, row["states"]):
         try:
-            # Law.increment's checks of the forces and cycles, named at the line's sleeper (not
-            # the group's), and the traffic type by its name; the state is the loop's own
+            # Law.increment's checks, named at the line's sleeper (not the group's) and the
+            # traffic type by its name; the state is the loop's own, from the law
             labels = {"traffic": names, "sleeper": idx}
-            f, c = _step_inputs(forces[:, idx], cycles, len(idx), labels=labels)
-            p._check_forces(f, "forces", labels)
-            d, st = p._step(state, f, c)
-            d = p._finite(d)
+            d, st = p._checked_step(state, forces[:, idx], cycles, len(idx), labels)
         except ValueError as exc:
             raise ValueError(
                 f"at day {row['day']:g}, the law {type(p).__name__} refuses the forces: {exc}"

@@ -187,9 +187,15 @@ class _Law:
         ds : numpy.ndarray (n_sleepers,)  [m]  the settlement of the step
         state : dict  the memory after the step
         """
-        n = self._n_sleepers(state)
-        f, c = _step_inputs(forces, cycles, n)
-        self._check_forces(f, "forces", {"traffic": None, "sleeper": None})
+        return self._checked_step(state, forces, cycles, self._n_sleepers(state))
+
+    def _checked_step(self, state, forces, cycles, n, labels=None):
+        """:meth:`increment` of a state taken as valid (``n`` sleepers): the forces and cycles
+        checked, a refusal naming the entry by ``labels`` ({"traffic": names or None,
+        "sleeper": numbers or None}; default: their indices), the increments finite."""
+        labels = labels or {"traffic": None, "sleeper": None}
+        f, c = _step_inputs(forces, cycles, n, labels=labels)
+        self._check_forces(f, "forces", labels)
         ds, after = self._step(state, f, c)
         return self._finite(ds), after
 
