@@ -1,4 +1,5 @@
-"""Cost that grows with the work, per passage (warm, one core, best of three):
+"""Cost that grows with the work, per passage (warm, one core, best of three, the two sides of
+each ratio interleaved):
 
 - a 200 m line, ballast -> Rheda 2000 (railbook.join_tracks), at 300 km/h, window="auto":
   seconds per metre of run against the mean of its segments' uniform tracks, ballast and
@@ -22,20 +23,32 @@ from railbook.case import make_case
 SPEED = 300.0
 
 
-def best(f, repeat=3):
-    f()
-    t = float("inf")
-    for _ in range(repeat):
-        t0 = time.perf_counter()
+def best(fns, repeat=3):
+    """The best time [s] of each function in ``fns``, interleaved: one warm-up call each, then
+    ``repeat`` rounds that call every function once. A ratio of two of them then compares runs
+    made side by side, so that a change in the machine's load between them (this host's
+    reference loop varies by 2 times over a session) moves both sides alike."""
+    for f in fns:
         f()
-        t = min(t, time.perf_counter() - t0)
+    t = [float("inf")] * len(fns)
+    for _ in range(repeat):
+        for k, f in enumerate(fns):
+            t0 = time.perf_counter()
+            f()
+            t[k] = min(t[k], time.perf_counter() - t0)
     return t
 
 
-def per_metre(case, repeat=3):
-    """[s/m] per metre the train runs: the route from x_start to x_end and the run-in before it
-    (the run-in's metres cost what the route's do, and lines take theirs on the line itself)."""
-    return best(lambda: passage.run(case), repeat) / (case.x_end - case.x_start + case.run_in)
+def metres(case):
+    """[m] the train runs: the route from x_start to x_end and the run-in before it (the
+    run-in's metres cost what the route's do, and lines take theirs on the line itself)."""
+    return case.x_end - case.x_start + case.run_in
+
+
+def per_metre(cases, repeat=3):
+    """[s/m] per metre the train runs, for each case, interleaved (:func:`best`)."""
+    t = best([lambda c=c: passage.run(c) for c in cases], repeat)
+    return [tk / metres(c) for tk, c in zip(t, cases)]
 
 
 def line_case(segments, **kw):
@@ -47,15 +60,14 @@ def main():
     # the uniform tracks of its two segments, half the route each: a metre of Rheda 2000
     # holds more DOFs than one of ballast (its slab), whatever the line
     uniform = [make_case(track=t, speed=SPEED, window="auto") for t in ("ballast", "rheda2000")]
-    a = per_metre(line)
-    b = [per_metre(u) for u in uniform]
+    a, *b = per_metre([line, *uniform])
     report(
         "line_200m_per_metre_vs_uniform",
         a / (0.5 * (b[0] + b[1])),
         line_ms_per_m=round(1e3 * a, 3),
         uniform_ms_per_m=round(1e3 * b[0], 3),
         rheda_ms_per_m=round(1e3 * b[1], 3),
-        run_m=round(line.x_end - line.x_start + line.run_in, 1),
+        run_m=round(metres(line), 1),
     )
     km = line_case([("ballast", 1000.0)])
     short, note = None, ""
@@ -68,7 +80,7 @@ def main():
     if short is None:
         print("line_1km_per_metre_vs_100m: no short line holds the passage", flush=True)
     else:
-        a, b = per_metre(km, 2), per_metre(short)
+        a, b = per_metre([km, short])
         length = short.track.length
         note = f"  (against {length:g} m){note}" if length != 100.0 else ""
         report(
@@ -80,8 +92,8 @@ def main():
             short_m=length,
         )
     cases = [make_case(track="ballast", profile="D2", speed=360.0, seed=s) for s in range(1, 17)]
-    one = best(lambda: passage.run(cases[0]))
-    lanes = best(lambda: passage.run_lanes(cases), 2) / len(cases)
+    one, lanes = best([lambda: passage.run(cases[0]), lambda: passage.run_lanes(cases)])
+    lanes /= len(cases)
     report(
         "lanes_16_per_passage_vs_single",
         lanes / one,

@@ -7,7 +7,13 @@ force controls, and of the explicit step with the 5 % control it needs (1 mm bou
 at 0.0625 mm is the converged reference). Prints one line per run; takes about a minute
 (three with --reference).
 
-Run: python benchmarks/settle_steps.py [--reference]
+With --junction, the line and traffic of benchmarks/settle.py instead (a 200 m ballast ->
+Rheda 2000 line, 100 trains a day on D1), 100 days, under force controls of 10, 5 and 2.5 %
+and a 0.25 mm bound: how far the settlement next to the junction, where sleepers hang, is
+converged by the controls (docs/model.md, "Settlement"). Some 15 minutes on one core; --part
+1 or 2 runs half of them (two processes, one per core).
+
+Run: python benchmarks/settle_steps.py [--reference] [--junction [--part {1,2}]]
 """
 
 import argparse
@@ -16,9 +22,9 @@ import time
 import railbook as rb
 
 
-def run(line, law, traffic, **kw):
+def run(line, law, traffic, days=30.0, **kw):
     t0 = time.perf_counter()
-    ds = rb.settle(line, traffic, law, 30.0, progress=False, **kw)
+    ds = rb.settle(line, traffic, law, days, progress=False, **kw)
     s = ds["settlement"].isel(day=-1)
     print(
         f"{kw}: largest settlement {float(s.max()) * 1e3:.3f} mm, {ds.attrs['steps']} steps "
@@ -28,10 +34,54 @@ def run(line, law, traffic, **kw):
     return ds
 
 
+def junction(part=None):
+    """The 100 days of benchmarks/settle.py's line and traffic under several step controls: the
+    largest settlement, the mean over the 3 m of ballast next to the junction, the largest
+    beyond them (the ballast 30 m from the line's start on: what every wheel passes at speed),
+    the mean and largest of the open ballast (30-90 m), the mean of the slab (110-170 m) and
+    the mean over the line [mm]."""
+    line = rb.join_tracks([("ballast", 100.0), ("rheda2000", 100.0)])
+    law = {
+        "ballast": rb.varandas(),
+        "rheda2000": rb.li_selig(support_width=0.65, support_length=1.4, depth=0.8),
+    }
+    traffic = rb.traffic(per_day=100)
+    x = line.x_sleepers
+    near = (x > 97.0) & (x < 100.0)
+    beyond = (x > 30.0) & (x <= 97.0)
+    open_ballast = (x > 30.0) & (x < 90.0)
+    slab = (x > 110.0) & (x < 170.0)
+    controls = [
+        {},
+        {"max_force_change": 0.05},
+        {"max_increment": 0.25e-3},
+        {"max_force_change": 0.025},
+    ]
+    if part is not None:
+        controls = controls[part - 1 :: 2]
+    for kw in controls:
+        ds = run(line, law, traffic, 100.0, **kw)
+        s = ds["settlement"].isel(day=-1).values * 1e3
+        print(
+            f"  {kw or 'the defaults'}: largest {s.max():.2f} mm at x = {x[s.argmax()]:g} m; next to the "
+            f"junction (97-100 m) mean {s[near].mean():.2f} mm; largest beyond {s[beyond].max():.2f} mm; "
+            f"open ballast (30-90 m) mean {s[open_ballast].mean():.3f}, "
+            f"largest {s[open_ballast].max():.3f} mm; "
+            f"slab (110-170 m) mean {s[slab].mean():.3f} mm; mean {s.mean():.3f} mm; "
+            f"{ds.attrs['steps'] + ds.attrs['rejected_steps'] + 1} passages",
+            flush=True,
+        )
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--reference", action="store_true", help="the bound-only runs too")
+    p.add_argument("--junction", action="store_true", help="the 200 m line's 100 days instead")
+    p.add_argument("--part", type=int, choices=(1, 2), help="with --junction: half of its runs")
     a = p.parse_args(argv)
+    if a.junction:
+        junction(a.part)
+        return
     line = rb.join_tracks([("ballast", 35.0), ("rheda2000", 35.0)])
     law = {
         "ballast": rb.varandas(),
