@@ -11,9 +11,10 @@ With --junction, the line and traffic of benchmarks/settle.py instead (a 200 m b
 Rheda 2000 line, 100 trains a day on D1), 100 days, under force controls of 10, 5 and 2.5 %
 and a 0.25 mm bound: how far the settlement next to the junction, where sleepers hang, is
 converged by the controls (docs/model.md, "Settlement"). Some 15 minutes on one core; --part
-1 or 2 runs half of them (two processes, one per core).
+1 or 2 runs half of them (two processes, one per core); --law shenton the same with a law
+that has no memory of the load sequence (SHENTON_STUDY; some 3 minutes).
 
-Run: python benchmarks/settle_steps.py [--reference] [--junction [--part {1,2}]]
+Run: python benchmarks/settle_steps.py [--reference] [--junction [--part {1,2}] [--law L]]
 """
 
 import argparse
@@ -34,17 +35,22 @@ def run(line, law, traffic, days=30.0, **kw):
     return ds
 
 
-def junction(part=None):
+#: --law shenton: Shenton's form (a count law: no memory of the load sequence) at Varandas's
+#: force exponent (alpha + 1 = 1.6), K1 and K2 chosen here so that the open ballast settles
+#: about as much in 100 days (7.1 against 7.5 mm): a study of what the load memory does, not a
+#: parameter set of the literature
+SHENTON_STUDY = {"K1": 4.2e-4, "K2": 7e-9, "load_exponent": 1.6}
+
+
+def junction(part=None, law_name="varandas"):
     """The 100 days of benchmarks/settle.py's line and traffic under several step controls: the
     largest settlement, the mean over the 3 m of ballast next to the junction, the largest
     beyond them (the ballast 30 m from the line's start on: what every wheel passes at speed),
     the mean and largest of the open ballast (30-90 m), the mean of the slab (110-170 m) and
     the mean over the line [mm]."""
     line = rb.join_tracks([("ballast", 100.0), ("rheda2000", 100.0)])
-    law = {
-        "ballast": rb.varandas(),
-        "rheda2000": rb.li_selig(support_width=0.65, support_length=1.4, depth=0.8),
-    }
+    ballast = rb.varandas() if law_name == "varandas" else rb.shenton(**SHENTON_STUDY)
+    law = {"ballast": ballast, "rheda2000": rb.li_selig(support_width=0.65, support_length=1.4, depth=0.8)}
     traffic = rb.traffic(per_day=100)
     x = line.x_sleepers
     near = (x > 97.0) & (x < 100.0)
@@ -78,9 +84,15 @@ def main(argv=None):
     p.add_argument("--reference", action="store_true", help="the bound-only runs too")
     p.add_argument("--junction", action="store_true", help="the 200 m line's 100 days instead")
     p.add_argument("--part", type=int, choices=(1, 2), help="with --junction: half of its runs")
+    p.add_argument(
+        "--law",
+        choices=("varandas", "shenton"),
+        default="varandas",
+        help="with --junction: the ballast's law (shenton: SHENTON_STUDY, no load memory)",
+    )
     a = p.parse_args(argv)
     if a.junction:
-        junction(a.part)
+        junction(a.part, a.law)
         return
     line = rb.join_tracks([("ballast", 35.0), ("rheda2000", 35.0)])
     law = {

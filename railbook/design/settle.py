@@ -79,7 +79,10 @@ FLAGGED = (
     "hung stay unilateral, without their preload, until they carry half their share of the "
     "weight again); settlement lowers "
     "the uppermost support spring's surface; the settled profile is fed relative to its mean where "
-    "the train starts; the laws' defaults are not verified (railbook.design.settlement)"
+    "the train starts; the laws' defaults are not verified (railbook.design.settlement); next to "
+    "a change of support, where sleepers hang, the largest settlement depends on the step "
+    "controls and is not converged by tighter ones (docs/model.md, Settlement: 17-31 mm at day "
+    "100 on benchmarks/settle.py's line, the open ballast the same to 0.01 mm)"
 )
 
 
