@@ -42,6 +42,15 @@ def run(line, law, traffic, days=30.0, **kw):
 SHENTON_STUDY = {"K1": 4.2e-4, "K2": 7e-9, "load_exponent": 1.6}
 
 
+def laws(ballast=None):
+    """The laws of both modes: ``ballast`` (default Varandas et al.) on the ballast, Li & Selig
+    under the slab."""
+    return {
+        "ballast": rb.varandas() if ballast is None else ballast,
+        "rheda2000": rb.li_selig(support_width=0.65, support_length=1.4, depth=0.8),
+    }
+
+
 def junction(part=None, law_name="varandas"):
     """The 100 days of benchmarks/settle.py's line and traffic under several step controls: the
     largest settlement, the mean over the 3 m of ballast next to the junction, the largest
@@ -49,8 +58,7 @@ def junction(part=None, law_name="varandas"):
     the mean and largest of the open ballast (30-90 m), the mean of the slab (110-170 m) and
     the mean over the line [mm]."""
     line = rb.join_tracks([("ballast", 100.0), ("rheda2000", 100.0)])
-    ballast = rb.varandas() if law_name == "varandas" else rb.shenton(**SHENTON_STUDY)
-    law = {"ballast": ballast, "rheda2000": rb.li_selig(support_width=0.65, support_length=1.4, depth=0.8)}
+    law = laws(None if law_name == "varandas" else rb.shenton(**SHENTON_STUDY))
     traffic = rb.traffic(per_day=100)
     x = line.x_sleepers
     near = (x > 97.0) & (x < 100.0)
@@ -95,10 +103,7 @@ def main(argv=None):
         junction(a.part, a.law)
         return
     line = rb.join_tracks([("ballast", 35.0), ("rheda2000", 35.0)])
-    law = {
-        "ballast": rb.varandas(),
-        "rheda2000": rb.li_selig(support_width=0.65, support_length=1.4, depth=0.8),
-    }
+    law = laws()
     traffic = rb.traffic(profile="smooth")
     run(line, law, traffic)  # the defaults
     run(line, law, traffic, max_increment=1e-3)

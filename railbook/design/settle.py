@@ -82,7 +82,8 @@ FLAGGED = (
     "the train starts; the laws' defaults are not verified (railbook.design.settlement); next to "
     "a change of support, where sleepers hang, the largest settlement depends on the step "
     "controls and is not converged by tighter ones (docs/model.md, Settlement: 17-31 mm at day "
-    "100 on benchmarks/settle.py's line, the open ballast the same to 0.01 mm)"
+    "100 at the junction of a 200 m ballast -> Rheda 2000 line under 100 trains a day, the open "
+    "ballast the same to 0.01 mm)"
 )
 
 
