@@ -14,11 +14,20 @@ converged by the controls (docs/model.md, "Settlement"). Some 15 minutes on one 
 1 or 2 runs half of them (two processes, one per core); --law shenton the same with a law
 that has no memory of the load sequence (SHENTON_STUDY; some 3 minutes).
 
-Run: python benchmarks/settle_steps.py [--reference] [--junction [--part {1,2}] [--law L]]
+With --onset, that line and traffic over 34 days in fixed steps of 4, 2 and 1 trains
+(``max_step``), under the defaults, and in steps of 4 trains with Varandas's gamma 0.1 %
+larger and smaller: where the settlement next to the junction converges (before the impacts
+on its hanging sleepers start) and how the day they start moves (docs/model.md,
+"Settlement"). Some 65 minutes on one core; --part 1 (the steps of 1 train and the defaults)
+and 2 (the rest) split it into two processes of some 32 minutes.
+
+Run: python benchmarks/settle_steps.py [--reference] [--junction|--onset [--part {1,2}] [--law L]]
 """
 
 import argparse
 import time
+
+import numpy as np
 
 import railbook as rb
 
@@ -87,18 +96,73 @@ def junction(part=None, law_name="varandas"):
         )
 
 
+#: --onset: the days at which the runs are compared, and the onset's measure: the first day
+#: from ONSET_FROM on which the largest settlement has grown by more than ONSET_RISE [m]
+#: within ONSET_DAYS (the fresh ballast's first days settle faster: 2.4 mm in 0.36 days)
+ONSET_AT, ONSET_FROM, ONSET_RISE, ONSET_DAYS = (20.0, 24.5, 25.5, 30.0, 34.0), 10.0, 0.5e-3, 0.5
+
+
+def onset(ds) -> float:
+    """[day] the first day from ONSET_FROM on which the largest settlement grew by ONSET_RISE
+    within ONSET_DAYS (nan: never)."""
+    day = ds["day"].values
+    top = ds["settlement"].max("sleeper").values
+    rise = top - np.interp(day - ONSET_DAYS, day, top)
+    fast = np.flatnonzero((day >= ONSET_FROM) & (rise > ONSET_RISE))
+    if len(fast):
+        return float(day[fast[0]])
+    return float("nan")
+
+
+def onsets(part=None, days=34.0):
+    """The 200 m line of --junction, 34 days, in fixed steps of 4, 2 and 1 trains
+    (``max_step``, no force control; the first trains on the fresh track settle more than the
+    bound and take shorter steps), under the default controls, and in steps of 4 trains with
+    Varandas's gamma 0.1 % larger and smaller: the largest settlement and the mean next to
+    the junction (97-100 m) at the days ONSET_AT, and the day the impacts on the hanging
+    sleepers start settling them fast (:func:`onset`)."""
+    line = rb.join_tracks([("ballast", 100.0), ("rheda2000", 100.0)])
+    traffic = rb.traffic(per_day=100)
+    x = line.x_sleepers
+    near = (x > 97.0) & (x < 100.0)
+    fixed = {"max_force_change": None, "max_steps": 10000}  # (one train: 3400 steps)
+    runs = [
+        ("4 trains", laws(), {**fixed, "max_step": 0.04}),
+        ("2 trains", laws(), {**fixed, "max_step": 0.02}),
+        ("1 train", laws(), {**fixed, "max_step": 0.01}),
+        ("the defaults", laws(), {}),
+        ("4 trains, gamma +0.1 %", laws(rb.varandas(gamma=0.01001)), {**fixed, "max_step": 0.04}),
+        ("4 trains, gamma -0.1 %", laws(rb.varandas(gamma=0.00999)), {**fixed, "max_step": 0.04}),
+    ]
+    if part is not None:  # the two halves of about equal work
+        runs = [runs[i] for i in ((2, 3) if part == 1 else (0, 1, 4, 5))]
+    for name, law, kw in runs:
+        ds = run(line, law, traffic, days, **kw)
+        day, s = ds["day"].values, ds["settlement"].values * 1e3
+        at = []
+        for d in ONSET_AT:
+            i = min(int(np.searchsorted(day, d - 1e-9)), len(day) - 1)
+            at.append(f"day {day[i]:.2f}: {s[i].max():.3f} ({s[i][near].mean():.3f})")
+        print(f"  {name}: onset on day {onset(ds):.2f}; largest (mean 97-100 m) [mm] on", end=" ")
+        print(", ".join(at), flush=True)
+
+
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--reference", action="store_true", help="the bound-only runs too")
     p.add_argument("--junction", action="store_true", help="the 200 m line's 100 days instead")
-    p.add_argument("--part", type=int, choices=(1, 2), help="with --junction: half of its runs")
+    p.add_argument("--part", type=int, choices=(1, 2), help="with --junction or --onset: half of its runs")
     p.add_argument(
         "--law",
         choices=("varandas", "shenton"),
         default="varandas",
         help="with --junction: the ballast's law (shenton: SHENTON_STUDY, no load memory)",
     )
+    p.add_argument("--onset", action="store_true", help="the 200 m line's 34 days in fixed steps")
     a = p.parse_args(argv)
+    if a.onset:
+        onsets(a.part)
+        return
     if a.junction:
         junction(a.part, a.law)
         return

@@ -84,6 +84,37 @@ def test_implicit_step_does_not_overshoot(transition, convergence):
     assert np.max(np.abs(final(imp[-1]) - final(exp[-1]))[inside]) < 0.01e-3
 
 
+def test_steps_of_at_most_max_step_converge(transition):
+    # max_step bounds the days of a step: without the force control, every step lasts max_step
+    # once the bound no longer binds (the first trains on the fresh track settle more: their
+    # steps are bound by max_increment), as a study in fixed steps makes them, the last the days
+    # that remain; the error of fixed steps falls about in proportion to them (first order:
+    # 9.2, 5.6 and 2.4 um from steps of 0.0125 days for 0.1, 0.05 and 0.025 days, of 2.74 mm)
+    steps = (0.1, 0.05, 0.025, 0.0125)
+    runs = [
+        rb.settle(transition, bogie(), LAW, 1.0, max_force_change=None, max_step=h, progress=False)
+        for h in steps
+    ]
+    x = transition.x_sleepers
+    inside = (x > FREE_RAIL + 2.5) & (x < transition.length - FREE_RAIL - 2.5)
+    for r, h in zip(runs, steps):
+        days = np.diff(r["day"].values)
+        assert r.attrs["max_step"] == h and np.all(days <= h * (1 + 1e-12))
+        fixed = np.isclose(days, h, rtol=1e-9, atol=0)
+        assert np.all(fixed[np.argmax(fixed) : -1]) and fixed.sum() >= 0.7 / h
+        inc = np.max(np.diff(r["settlement"].values, axis=0), axis=1)
+        assert np.all(inc[~fixed][:-1] >= STEP_FILL * r.attrs["max_increment"])  # bound-limited
+    errors = [np.max(np.abs(final(r) - final(runs[-1]))[inside]) for r in runs[:-1]]
+    assert errors[0] > errors[1] > errors[2] > 0, errors
+    slope = np.polyfit(np.log(steps[:-1]), np.log(errors), 1)[0]
+    assert slope > 0.7 and errors[-1] < 5e-6, (errors, slope)
+    # a max_step no step reaches changes nothing
+    free = rb.settle(transition, bogie(), LAW, 1.0, max_force_change=None, progress=False)
+    long = rb.settle(transition, bogie(), LAW, 1.0, max_force_change=None, max_step=5.0, progress=False)
+    np.testing.assert_array_equal(final(long), final(free))
+    assert free.attrs["max_step"] == "none"
+
+
 def test_force_sensitivity_is_the_rest_states_own():
     # J[:, j] is how the supports' forces change as support j's surface is lowered, all in
     # contact: the rest state's active-set solve, lowered by a micrometre (too little to open
@@ -259,6 +290,10 @@ def test_result_layout_and_two_traffic_types(transition):
         (lambda: rb.settle("ballast", bogie(), LAW, -1), "days = -1"),
         (lambda: rb.settle("ballast", bogie(), LAW, float("nan")), "days = nan"),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, max_increment=0), "max_increment = 0"),
+        (lambda: rb.settle("ballast", bogie(), LAW, 1, max_step=0), "max_step = 0 is not allowed"),
+        (lambda: rb.settle("ballast", bogie(), LAW, 1, max_step=-0.5), "max_step = -0.5"),
+        (lambda: rb.settle("ballast", bogie(), LAW, 1, max_step=float("inf")), "max_step = inf"),
+        (lambda: rb.settle("ballast", bogie(), LAW, 1, max_step="1"), "max_step = '1'"),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, feedback="yes"), "feedback"),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, progress="bar"), "progress"),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, scheme="rk4"), "scheme = 'rk4'.*implicit, explicit"),

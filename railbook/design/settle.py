@@ -83,7 +83,10 @@ FLAGGED = (
     "a change of support, where sleepers hang, the largest settlement depends on the step "
     "controls and is not converged by tighter ones (docs/model.md, Settlement: 17-31 mm at day "
     "100 at the junction of a 200 m ballast -> Rheda 2000 line under 100 trains a day, the open "
-    "ballast the same to 0.01 mm)"
+    "ballast the same to 0.01 mm): once the impacts on its hanging sleepers start, their "
+    "settlement grows with how often their rising forces are sampled (at day 34 there, fixed "
+    "steps of 1-4 trains give 11.6-12.7 mm, the default controls 19.1), and the day they start "
+    "moves by about a day with the steps; before it, the settlement is converged"
 )
 
 
@@ -292,7 +295,7 @@ def _law_groups(line: Line, law) -> list:
     return groups
 
 
-def _key(line, trafs, groups, days, feedback, bound, force_tol, epb, scheme) -> str:
+def _key(line, trafs, groups, days, feedback, bound, force_tol, epb, scheme, max_step=None) -> str:
     payload = {
         "line": as_dict(line),
         "traffic": [t.record() for t in trafs],
@@ -305,6 +308,8 @@ def _key(line, trafs, groups, days, feedback, bound, force_tol, epb, scheme) -> 
         "scheme": scheme,
         "version": __version__,
     }
+    if max_step is not None:  # (the keys of runs without it as they were: their caches resume)
+        payload["max_step"] = max_step
     return hashlib.sha256(json.dumps(payload, sort_keys=True, default=float).encode()).hexdigest()
 
 
@@ -436,6 +441,7 @@ def settle(
     cache=None,
     progress=None,
     scheme="implicit",
+    max_step=None,
 ):
     """The settlement of a line's supports under traffic, with the track it makes (module docstring).
 
@@ -466,6 +472,10 @@ def settle(
         forces of the step's end as the track's statics predicts them (linearly implicit: the
         load that a settling sleeper sheds onto its neighbours is stable for any step) or the
         forces of its start (explicit, as Nielsen & Li 2018); the one-way method is explicit
+    max_step : float or None  [day]  > 0, the longest step: the track is updated at least this
+        often (``max_step=0.02`` with ``max_force_change=None``: steps of two trains of 100 a
+        day wherever one settles less than ``max_increment``, as a study in fixed steps makes
+        them); None: no limit
 
     Returns
     -------
@@ -504,9 +514,13 @@ def settle(
         except ValueError:  # a callable without a signature (a builtin): called as it is
             pass
     scheme = checks.choice("scheme", scheme, SCHEMES)
+    if max_step is not None:
+        max_step = checks.number(
+            "max_step", max_step, "day", "None or a finite number > 0", lo=0.0, lo_open=True
+        )
     if not feedback:  # the one-way method's forces never change: nothing to predict
         scheme = "explicit"
-    key = _key(base, trafs, groups, days, feedback, bound, force_tol, epb, scheme)
+    key = _key(base, trafs, groups, days, feedback, bound, force_tol, epb, scheme, max_step)
     store = _Steps(cache, key)  # the cache checked before the passages are built
     dyn = _Dynamics(base, trafs, epb)  # every passage built and checked
     track = dyn.track
@@ -566,8 +580,10 @@ def settle(
         guess = last["day"] - rows[-2]["day"] if len(rows) > 1 else None
         b, rejected, before = float(last["bound"]), 0, math.inf
         while True:
-            dt, ds, states, predicted = step(groups, last, per_day, days - last["day"], b, n, guess, J, names)
-            day = days if dt >= days - last["day"] else last["day"] + dt
+            left = days - last["day"]
+            span = left if max_step is None else min(left, max_step)
+            dt, ds, states, predicted = step(groups, last, per_day, span, b, n, guess, J, names)
+            day = days if dt >= left else last["day"] + dt
             s = last["settlement"] + ds
             rest = track.rest(s, last["closed"])
             new = row(day, s, states, last["cycles"] + per_day * dt, rest, last["voided"])
@@ -596,7 +612,7 @@ def settle(
         rows.append(new)
         store.save(len(rows) - 1, _pack(rows[-1], groups))
         show(day, len(rows) - 1, cached)
-    return _dataset(rows, base, trafs, groups, feedback, bound, force_tol, epb, track, scheme)
+    return _dataset(rows, base, trafs, groups, feedback, bound, force_tol, epb, track, scheme, max_step)
 
 
 class _Dynamics:
@@ -706,7 +722,7 @@ def peak_support_forces(line, traffic, elements_per_bay=None):
     )
 
 
-def _dataset(rows, line, trafs, groups, feedback, bound, force_tol, epb, track, scheme):
+def _dataset(rows, line, trafs, groups, feedback, bound, force_tol, epb, track, scheme, max_step):
     import xarray as xr
 
     day = np.array([r["day"] for r in rows])
@@ -775,6 +791,7 @@ def _dataset(rows, line, trafs, groups, feedback, bound, force_tol, epb, track, 
         "feedback": int(feedback),
         "max_increment": bound,
         "max_force_change": force_tol if math.isfinite(force_tol) else "none",
+        "max_step": "none" if max_step is None else max_step,
         "steps": len(rows) - 1,
         "rejected_steps": int(sum(int(r["rejected"]) for r in rows)),
         "elements_per_bay": epb,
