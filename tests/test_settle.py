@@ -294,6 +294,11 @@ def test_result_layout_and_two_traffic_types(transition):
         (lambda: rb.settle("ballast", bogie(), LAW, 1, max_step=-0.5), "max_step = -0.5"),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, max_step=float("inf")), "max_step = inf"),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, max_step="1"), "max_step = '1'"),
+        (lambda: rb.settle("ballast", bogie(), LAW, 1, max_step=True), "max_step = True"),
+        (
+            lambda: rb.settle("ballast", bogie(), LAW, 100, max_step=0.01),
+            r"max_step = 0.01 is not allowed; it must be at least days / max_steps = 0.05 day",
+        ),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, feedback="yes"), "feedback"),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, progress="bar"), "progress"),
         (lambda: rb.settle("ballast", bogie(), LAW, 1, scheme="rk4"), "scheme = 'rk4'.*implicit, explicit"),

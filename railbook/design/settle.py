@@ -518,6 +518,13 @@ def settle(
         max_step = checks.number(
             "max_step", max_step, "day", "None or a finite number > 0", lo=0.0, lo_open=True
         )
+        if days / max_step > max_steps:  # more steps than allowed, for certain: refused now
+            checks.refuse(
+                "max_step",
+                max_step,
+                f"at least days / max_steps = {days / max_steps:g} day (days = {days:g} in at most "
+                f"max_steps = {max_steps} steps)",
+            )
     if not feedback:  # the one-way method's forces never change: nothing to predict
         scheme = "explicit"
     key = _key(base, trafs, groups, days, feedback, bound, force_tol, epb, scheme, max_step)
