@@ -18,10 +18,11 @@ With --onset, that line and traffic over 34 days in fixed steps of 4, 2 and 1 tr
 (``max_step``), under the defaults, and in steps of 4 trains with Varandas's gamma 0.1 %
 larger and smaller: where the settlement next to the junction converges (before the impacts
 on its hanging sleepers start) and how the day they start moves (docs/model.md,
-"Settlement"). Some 65 minutes on one core; --part 1 (the steps of 1 train and the defaults)
-and 2 (the rest) split it into two processes of some 32 minutes.
+"Settlement"). Some 68 minutes on one core; --part 1 (the steps of 1 train and the defaults)
+and 2 (the rest) split it into two processes of some 31 and 37 minutes.
 
-Run: python benchmarks/settle_steps.py [--reference] [--junction|--onset [--part {1,2}] [--law L]]
+Run: python benchmarks/settle_steps.py [--reference] [--junction [--part {1,2}] [--law L]]
+     python benchmarks/settle_steps.py --onset [--part {1,2}]
 """
 
 import argparse
@@ -161,6 +162,8 @@ def main(argv=None):
     p.add_argument("--onset", action="store_true", help="the 200 m line's 34 days in fixed steps")
     a = p.parse_args(argv)
     if a.onset:
+        if a.junction or a.law != "varandas":
+            p.error("--onset runs its own line and Varandas's law: no --junction or --law with it")
         onsets(a.part)
         return
     if a.junction:

@@ -88,7 +88,7 @@ def test_steps_of_at_most_max_step_converge(transition):
     # max_step bounds the days of a step: without the force control, every step lasts max_step
     # once the bound no longer binds (the first trains on the fresh track settle more: their
     # steps are bound by max_increment), as a study in fixed steps makes them, the last the days
-    # that remain; the error of fixed steps falls about in proportion to them (first order:
+    # that remain; the error of fixed steps falls with them (more slowly than in proportion:
     # 9.2, 5.6 and 2.4 um from steps of 0.0125 days for 0.1, 0.05 and 0.025 days, of 2.74 mm)
     steps = (0.1, 0.05, 0.025, 0.0125)
     runs = [
@@ -106,8 +106,14 @@ def test_steps_of_at_most_max_step_converge(transition):
         assert np.all(inc[~fixed][:-1] >= STEP_FILL * r.attrs["max_increment"])  # bound-limited
     errors = [np.max(np.abs(final(r) - final(runs[-1]))[inside]) for r in runs[:-1]]
     assert errors[0] > errors[1] > errors[2] > 0, errors
-    slope = np.polyfit(np.log(steps[:-1]), np.log(errors), 1)[0]
+    slope = np.polyfit(np.log(steps[:-1]), np.log(errors), 1)[0]  # 0.97 (from the finest: its
+    # own error counts in each)
     assert slope > 0.7 and errors[-1] < 5e-6, (errors, slope)
+    # with the force control, a rejected step is tried again shorter than max_step too
+    tight = rb.settle(transition, bogie(), LAW, 1.0, max_step=0.05, max_force_change=0.002, progress=False)
+    days = np.diff(tight["day"].values)
+    assert tight.attrs["rejected_steps"] > 0 and np.all(days <= 0.05 * (1 + 1e-12))
+    assert np.sum(days < 0.05 * (1 - 1e-9)) > 10  # 36 of 47 here
     # a max_step no step reaches changes nothing
     free = rb.settle(transition, bogie(), LAW, 1.0, max_force_change=None, progress=False)
     long = rb.settle(transition, bogie(), LAW, 1.0, max_force_change=None, max_step=5.0, progress=False)

@@ -18,7 +18,7 @@ iterative procedure):
    interface gives the increment, under the forces of the step's end as the track's statics
    predicts them (linearly implicit, ``scheme="implicit"``) or of its start (explicit);
    a step whose next passage departs from the forces predicted by more than
-   ``max_force_change`` is taken again, shorter;
+   ``max_force_change`` is taken again, shorter; ``max_step`` bounds the days of a step too;
 4. **track**: the sleepers' supports are lowered by their settlement and the track's rest
    state under its own weight found on unilateral supports (railbook.design.settled_track):
    where a sleeper cannot reach its support it hangs, with a gap; the rail's rest deflection
@@ -475,7 +475,8 @@ def settle(
     max_step : float or None  [day]  > 0, the longest step: the track is updated at least this
         often (``max_step=0.02`` with ``max_force_change=None``: steps of two trains of 100 a
         day wherever one settles less than ``max_increment``, as a study in fixed steps makes
-        them); None: no limit
+        them; a step that the force control rejects is tried again shorter, as with the bound);
+        at least ``days / max_steps`` (fewer steps could not reach the days); None: no limit
 
     Returns
     -------
@@ -586,9 +587,12 @@ def settle(
         last = rows[-1]
         guess = last["day"] - rows[-2]["day"] if len(rows) > 1 else None
         b, rejected, before = float(last["bound"]), 0, math.inf
+        # the longest days of this step: max_step, shrunk with the bound on a rejection (a step
+        # that max_step holds shorter than the bound does would else be tried again as it was);
+        # the days left are taken whole within a rounding of it (no sliver of a step after)
+        cap, left = (math.inf if max_step is None else max_step), days - last["day"]
         while True:
-            left = days - last["day"]
-            span = left if max_step is None else min(left, max_step)
+            span = left if left <= cap * (1.0 + 1e-9) else cap
             dt, ds, states, predicted = step(groups, last, per_day, span, b, n, guess, J, names)
             day = days if dt >= left else last["day"] + dt
             s = last["settlement"] + ds
@@ -601,9 +605,13 @@ def settle(
             # a change that a smaller step does not make smaller is a jump (a void opens under
             # a sleeper that was bonded: railbook's supports pull until their gap opens), which
             # any step makes: taken
-            if change <= force_tol or b <= bound * MIN_BOUND or change > JUMP * before:
+            floor = b <= bound * MIN_BOUND or (max_step is not None and cap <= max_step * MIN_BOUND)
+            if change <= force_tol or floor or change > JUMP * before:
                 break
-            b, rejected, before = max(b * min(0.5, max(aim, 0.2)), bound * MIN_BOUND), rejected + 1, change
+            shrink = min(0.5, max(aim, 0.2))
+            b, rejected, before = max(b * shrink, bound * MIN_BOUND), rejected + 1, change
+            if max_step is not None:
+                cap = max(min(cap, dt) * shrink, max_step * MIN_BOUND)
             guess = None
         # a jump taken is no reason for shorter steps after it (it is not the step's doing: a
         # void that opens, or opens and closes again, from one rest state to the next): the
