@@ -61,17 +61,23 @@ def laws(ballast=None):
     }
 
 
+def junction_line():
+    """(line, traffic, the sleepers of the 3 m of ballast next to the junction) of
+    benchmarks/settle.py: 200 m ballast -> Rheda 2000, 100 trains a day on D1."""
+    line = rb.join_tracks([("ballast", 100.0), ("rheda2000", 100.0)])
+    x = line.x_sleepers
+    return line, rb.traffic(per_day=100), (x > 97.0) & (x < 100.0)
+
+
 def junction(part=None, law_name="varandas"):
     """The 100 days of benchmarks/settle.py's line and traffic under several step controls: the
     largest settlement, the mean over the 3 m of ballast next to the junction, the largest
     beyond them (the ballast 30 m from the line's start on: what every wheel passes at speed),
     the mean and largest of the open ballast (30-90 m), the mean of the slab (110-170 m) and
     the mean over the line [mm]."""
-    line = rb.join_tracks([("ballast", 100.0), ("rheda2000", 100.0)])
+    line, traffic, near = junction_line()
     law = laws(None if law_name == "varandas" else rb.shenton(**SHENTON_STUDY))
-    traffic = rb.traffic(per_day=100)
     x = line.x_sleepers
-    near = (x > 97.0) & (x < 100.0)
     beyond = (x > 30.0) & (x <= 97.0)
     open_ballast = (x > 30.0) & (x < 90.0)
     slab = (x > 110.0) & (x < 170.0)
@@ -122,10 +128,7 @@ def onsets(part=None, days=34.0):
     Varandas's gamma 0.1 % larger and smaller: the largest settlement and the mean next to
     the junction (97-100 m) at the days ONSET_AT, and the day the impacts on the hanging
     sleepers start settling them fast (:func:`onset`)."""
-    line = rb.join_tracks([("ballast", 100.0), ("rheda2000", 100.0)])
-    traffic = rb.traffic(per_day=100)
-    x = line.x_sleepers
-    near = (x > 97.0) & (x < 100.0)
+    line, traffic, near = junction_line()
     fixed = {"max_force_change": None, "max_steps": 10000}  # (one train: 3400 steps)
     runs = [
         ("4 trains", laws(), {**fixed, "max_step": 0.04}),

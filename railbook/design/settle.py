@@ -295,7 +295,7 @@ def _law_groups(line: Line, law) -> list:
     return groups
 
 
-def _key(line, trafs, groups, days, feedback, bound, force_tol, epb, scheme, max_step=None) -> str:
+def _key(line, trafs, groups, days, feedback, bound, force_tol, epb, scheme, max_step) -> str:
     payload = {
         "line": as_dict(line),
         "traffic": [t.record() for t in trafs],
