@@ -21,8 +21,16 @@ on its hanging sleepers start) and how the day they start moves (docs/model.md,
 "Settlement"). Some 68 minutes on one core; --part 1 (the steps of 1 train and the defaults)
 and 2 (the rest) split it into two processes of some 31 and 37 minutes.
 
+With --after-onset, that line and traffic in fixed steps of 4 trains to day 24 (before the
+onset), then from that one state to day 34 under the defaults, tighter controls, the bound
+alone and in fixed steps of 4, 2, 1, 0.5 and 0.25 trains: whether the settlement after the
+onset converges as the steps shrink, and under the controls (docs/model.md, "Settlement").
+Some 2 hours on one core; --part 1 (a quarter train) and 2 (the rest), each with its own
+first 24 days (6 minutes), in two processes of some 55 and 65 minutes.
+
 Run: python benchmarks/settle_steps.py [--reference] [--junction [--part {1,2}] [--law L]]
      python benchmarks/settle_steps.py --onset [--part {1,2}]
+     python benchmarks/settle_steps.py --after-onset [--part {1,2}]
 """
 
 import argparse
@@ -37,8 +45,9 @@ def run(line, law, traffic, days=30.0, **kw):
     t0 = time.perf_counter()
     ds = rb.settle(line, traffic, law, days, progress=False, **kw)
     s = ds["settlement"].isel(day=-1)
+    shown = {k: v for k, v in kw.items() if k != "cache"}  # (a study's temporary folder)
     print(
-        f"{kw}: largest settlement {float(s.max()) * 1e3:.3f} mm, {ds.attrs['steps']} steps "
+        f"{shown}: largest settlement {float(s.max()) * 1e3:.3f} mm, {ds.attrs['steps']} steps "
         f"({ds.attrs['rejected_steps']} rejected), {time.perf_counter() - t0:.1f} s",
         flush=True,
     )
@@ -141,21 +150,95 @@ def onsets(part=None, days=34.0):
     if part is not None:  # the two halves of about equal work
         runs = [runs[i] for i in ((2, 3) if part == 1 else (0, 1, 4, 5))]
     for name, law, kw in runs:
-        ds = run(line, law, traffic, days, **kw)
-        day, s = ds["day"].values, ds["settlement"].values * 1e3
-        at = []
-        for d in ONSET_AT:
-            i = min(int(np.searchsorted(day, d - 1e-9)), len(day) - 1)
-            at.append(f"day {day[i]:.2f}: {s[i].max():.3f} ({s[i][near].mean():.3f})")
-        print(f"  {name}: onset on day {onset(ds):.2f}; largest (mean 97-100 m) [mm] on", end=" ")
-        print(", ".join(at), flush=True)
+        _report(name, run(line, law, traffic, days, **kw), near)
+
+
+#: --after-onset: the first AFTER_FROM days in fixed steps of AFTER_FIRST days (4 trains: converged
+#: to 0.015 mm there, before the onset), then to day 34 in these steps [day] (10 days: 1000 trains)
+AFTER_FROM, AFTER_FIRST = 24.0, 0.04
+AFTER_STEPS = {"4 trains": 0.04, "2 trains": 0.02, "1 train": 0.01, "0.5 train": 0.005, "0.25 train": 0.0025}
+
+
+class _Stop(Exception):
+    pass
+
+
+def _continued(line, law, traffic, days, first, cache, **kw):
+    """rb.settle(line, traffic, law, days, **kw) whose steps up to the end of ``first`` (a run's
+    cache folder of the same line, traffic and law) are that run's: its step files, signed
+    with this run's key (railbook.design.settle keeps a run's steps under a key of all its
+    settings; a study driver's use of that private format, not railbook's API)."""
+    from railbook.design.settle import _Steps
+
+    def stop(day, days_, step):  # settle has saved its step 0 (and its key) by its first report
+        raise _Stop
+
+    before = set(cache.glob("settle-*"))
+    try:
+        rb.settle(line, traffic, law, days, cache=cache, progress=stop, **kw)
+    except _Stop:
+        pass
+    (folder,) = set(cache.glob("settle-*")) - before
+    with np.load(folder / "step-00000.npz", allow_pickle=False) as z:
+        key = str(z["key"])
+    steps = _Steps(cache, key)
+    for path in sorted(first.glob("step-*.npz")):
+        with np.load(path, allow_pickle=False) as z:
+            arrays = {k: z[k] for k in z.files if k not in ("key", "checksum")}
+        steps.save(int(path.stem.split("-")[1]), arrays)
+    return run(line, law, traffic, days, cache=cache, **kw)
+
+
+def after_onset(part=None, days=34.0):
+    """The 200 m line of --junction in fixed steps of 4 trains to day AFTER_FROM (before the
+    onset), then to day 34 in fixed steps of 4 trains down to a quarter of one (AFTER_STEPS:
+    the peaks of one passage stand for a quarter of a train's 32 axle passes) and under the
+    default controls: whether the settlement after the onset converges as the steps shrink
+    below the train that --onset's steps sample at most. Part 1: a quarter train; part 2: the
+    rest; each first runs the 24 days itself (module docstring: the times)."""
+    import tempfile
+    from pathlib import Path
+
+    line, traffic, near = junction_line()
+    fixed = {"max_force_change": None, "max_steps": 20000}
+    controls = [
+        ("the defaults", {}),
+        ("5 %", {"max_force_change": 0.05}),
+        ("2.5 %", {"max_force_change": 0.025}),
+        ("0.1 mm bound, 10 %", {"max_increment": 0.1e-3}),
+        ("0.5 mm bound alone", fixed),
+    ]
+    runs = controls + [(k, {**fixed, "max_step": v}) for k, v in AFTER_STEPS.items()]
+    if part is not None:
+        runs = runs[-1:] if part == 1 else runs[:-1]
+    with tempfile.TemporaryDirectory(prefix="railbook-after-onset-") as tmp:
+        cache = Path(tmp)
+        run(line, laws(), traffic, AFTER_FROM, cache=cache, **{**fixed, "max_step": AFTER_FIRST})
+        (first,) = cache.glob("settle-*")
+        for name, kw in runs:
+            ds = _continued(line, laws(), traffic, days, first, cache, **kw)
+            _report(name, ds, near)
+
+
+def _report(name, ds, near):
+    """One line: the onset and, on the days ONSET_AT, the largest settlement and the mean
+    next to the junction."""
+    day, s = ds["day"].values, ds["settlement"].values * 1e3
+    at = []
+    for d in ONSET_AT:
+        i = min(int(np.searchsorted(day, d - 1e-9)), len(day) - 1)
+        at.append(f"day {day[i]:.2f}: {s[i].max():.3f} ({s[i][near].mean():.3f})")
+    print(f"  {name}: onset on day {onset(ds):.2f}; largest (mean 97-100 m) [mm] on", end=" ")
+    print(", ".join(at), flush=True)
 
 
 def main(argv=None):
     p = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     p.add_argument("--reference", action="store_true", help="the bound-only runs too")
     p.add_argument("--junction", action="store_true", help="the 200 m line's 100 days instead")
-    p.add_argument("--part", type=int, choices=(1, 2), help="with --junction or --onset: half of its runs")
+    p.add_argument(
+        "--part", type=int, choices=(1, 2), help="with --junction, --onset or --after-onset: half of its runs"
+    )
     p.add_argument(
         "--law",
         choices=("varandas", "shenton"),
@@ -163,11 +246,16 @@ def main(argv=None):
         help="with --junction: the ballast's law (shenton: SHENTON_STUDY, no load memory)",
     )
     p.add_argument("--onset", action="store_true", help="the 200 m line's 34 days in fixed steps")
+    p.add_argument(
+        "--after-onset", action="store_true", help="its days 24-34 in fixed steps down to a quarter train"
+    )
     a = p.parse_args(argv)
-    if a.onset:
+    if a.onset or a.after_onset:
+        if a.onset and a.after_onset:
+            p.error("--onset and --after-onset are two studies: one at a time")
         if a.junction or a.law != "varandas":
-            p.error("--onset runs its own line and Varandas's law: no --junction or --law with it")
-        onsets(a.part)
+            p.error("--onset and --after-onset run their own line and Varandas's law: no --junction or --law")
+        (onsets if a.onset else after_onset)(a.part)
         return
     if a.junction:
         junction(a.part, a.law)

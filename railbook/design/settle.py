@@ -80,13 +80,14 @@ FLAGGED = (
     "weight again); settlement lowers "
     "the uppermost support spring's surface; the settled profile is fed relative to its mean where "
     "the train starts; the laws' defaults are not verified (railbook.design.settlement); next to "
-    "a change of support, where sleepers hang, the largest settlement depends on the step "
-    "controls and is not converged by tighter ones (docs/model.md, Settlement: 17-31 mm at day "
-    "100 at the junction of a 200 m ballast -> Rheda 2000 line under 100 trains a day, the open "
-    "ballast the same to 0.01 mm): once the impacts on its hanging sleepers start, their "
-    "settlement grows with how often their rising forces are sampled (at day 34 there, fixed "
-    "steps of 1-4 trains give 11.6-12.7 mm, the default controls 19.1), and the day they start "
-    "moves by about a day with the steps; before it, the settlement is converged"
+    "a change of support, where sleepers hang, once the impacts on the hanging sleepers start "
+    "the default step controls are not converged and overestimate the largest settlement "
+    "(docs/model.md, Settlement: at the junction of a 200 m ballast -> Rheda 2000 line under 100 "
+    "trains a day, from one state at day 24, 15.8 mm at day 34 where fixed steps of 2 trains "
+    "down to a quarter of one give 11.55-12.02 mm; tighter controls scatter, 17-31 mm at day "
+    "100; the open ballast the same to 0.01 mm): a study of that settlement needs fixed steps of "
+    "at most 2 trains (max_step = 2 / per_day, max_force_change=None); before the impacts start, "
+    "the settlement is converged"
 )
 
 
@@ -476,7 +477,9 @@ def settle(
         often (``max_step=0.02`` with ``max_force_change=None``: steps of two trains of 100 a
         day wherever one settles less than ``max_increment``, as a study in fixed steps makes
         them; a step that the force control rejects is tried again shorter, as with the bound);
-        at least ``days / max_steps`` (fewer steps could not reach the days); None: no limit
+        at least ``days / max_steps`` (fewer steps could not reach the days); None: no limit.
+        Next to a change of support, once the impacts on hanging sleepers start, fixed steps of
+        at most 2 trains converge where the default controls do not (docs/model.md, Settlement)
 
     Returns
     -------
