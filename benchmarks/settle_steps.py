@@ -167,7 +167,9 @@ def _continued(line, law, traffic, days, first, cache, **kw):
     """rb.settle(line, traffic, law, days, **kw) whose steps up to the end of ``first`` (a run's
     cache folder of the same line, traffic and law) are that run's: its step files, signed
     with this run's key (railbook.design.settle keeps a run's steps under a key of all its
-    settings; a study driver's use of that private format, not railbook's API)."""
+    settings; a study driver's use of that private format, not railbook's API). The key is
+    read from a first start of the run, stopped at its first report (step 0 saved): settle's
+    own normalisation of the arguments, at the cost of building the passages twice."""
     from railbook.design.settle import _Steps
 
     def stop(day, days_, step):  # settle has saved its step 0 (and its key) by its first report
@@ -191,11 +193,12 @@ def _continued(line, law, traffic, days, first, cache, **kw):
 
 def after_onset(part=None, days=34.0):
     """The 200 m line of --junction in fixed steps of 4 trains to day AFTER_FROM (before the
-    onset), then to day 34 in fixed steps of 4 trains down to a quarter of one (AFTER_STEPS:
-    the peaks of one passage stand for a quarter of a train's 32 axle passes) and under the
-    default controls: whether the settlement after the onset converges as the steps shrink
-    below the train that --onset's steps sample at most. Part 1: a quarter train; part 2: the
-    rest; each first runs the 24 days itself (module docstring: the times)."""
+    onset), then from that one state to day 34 under the default controls, tighter ones, the
+    bound alone, and in fixed steps of 4 trains down to a quarter of one (AFTER_STEPS: the
+    peaks of one passage then stand for 8 of a train's 32 axle passes): whether the
+    settlement after the onset converges as the steps shrink, and under the controls. Part 1:
+    a quarter train; part 2: the rest; each first runs the 24 days itself (module docstring:
+    the times)."""
     import tempfile
     from pathlib import Path
 
